@@ -1,0 +1,121 @@
+"""Shared numeric helpers: parameter validation, finiteness checks, Tustin coefficients.
+
+Everything here works on Python floats and, elementwise, on numpy arrays, so that a
+parameter object may hold one loop's numbers or a whole batch's.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+from dataclasses import fields
+from typing import Any
+
+import numpy as np
+
+__all__ = [
+    "NonFiniteInputError",
+    "as_number",
+    "check_params",
+    "require_finite",
+]
+
+
+class NonFiniteInputError(ValueError):
+    """A measurement or command handed to a compensator or model is NaN or infinite."""
+
+
+def require_finite(value: Any, name: str) -> None:
+    """Raise :class:`NonFiniteInputError` unless ``value`` (float or array) is finite.
+
+    Cheap on the hot path: one subtraction for a Python float.
+    """
+    if value.__class__ is float:
+        if value - value == 0.0:
+            return
+    elif np.all(np.isfinite(value)):
+        return
+    raise NonFiniteInputError(f"{name} is not finite: {value!r}")
+
+
+def as_number(value: Any) -> Any:
+    """A Python float for a scalar, a float64 array otherwise (for derived constants)."""
+    if np.ndim(value) == 0:
+        return float(value)
+    return np.asarray(value, dtype=float)
+
+
+def _is_number(value: Any) -> bool:
+    if isinstance(value, bool):
+        return False
+    if isinstance(value, int | float | np.floating | np.integer):
+        return True
+    return isinstance(value, np.ndarray) and value.dtype.kind in "fi"
+
+
+def check_params(
+    params: Any,
+    *,
+    positive: Iterable[str] = (),
+    nonnegative: Iterable[str] = (),
+    allow_inf: Iterable[str] = (),
+) -> None:
+    """Validate the float fields of a parameter dataclass.
+
+    Every field annotated ``float`` must be a real number (``TypeError`` otherwise) and
+    finite unless listed in ``allow_inf``; fields in ``positive`` must be > 0 and fields
+    in ``nonnegative`` >= 0 (``ValueError`` naming the class, the field and the rule).
+    Arrays are checked elementwise.
+    """
+    cls = type(params).__name__
+    allow_inf = set(allow_inf)
+    for f in fields(params):
+        if f.type not in ("float", float):
+            continue
+        value = getattr(params, f.name)
+        if not _is_number(value):
+            raise TypeError(f"{cls}.{f.name} must be a number, got {value!r}")
+        bad = ~np.isfinite(value) if f.name not in allow_inf else np.isnan(value)
+        if np.any(bad):
+            raise ValueError(f"{cls}.{f.name} must be finite, got {value!r}")
+    for name in positive:
+        if not np.all(np.asarray(getattr(params, name)) > 0):
+            raise ValueError(f"{cls}.{name} must be > 0, got {getattr(params, name)!r}")
+    for name in nonnegative:
+        if not np.all(np.asarray(getattr(params, name)) >= 0):
+            raise ValueError(f"{cls}.{name} must be >= 0, got {getattr(params, name)!r}")
+
+
+def lowpass_coefficients(omega: Any, dt: float) -> tuple[Any, Any]:
+    """Tustin (trapezoidal) coefficients of ``omega / (s + omega)``.
+
+    ``y_k = c y_{k-1} + g (u_k + u_{k-1})`` with ``c + 2 g = 1`` (unit DC gain), which is
+    the trapezoidal rule applied to ``y' = omega (u - y)``; hence ``omega (u_k - y_k)`` is
+    the derivative of the filtered signal whose trapezoidal integral is exactly
+    ``y_k - y_{k-1}``.
+    """
+    wh = omega * dt / 2.0
+    return as_number((1.0 - wh) / (1.0 + wh)), as_number(wh / (1.0 + wh))
+
+
+def first_order_coefficients(k_d: Any, k_s: Any, dt: float) -> tuple[Any, Any, Any]:
+    """Coefficients ``(c, g0, g1)`` of ``1 / (k_d s + k_s)`` by the trapezoidal rule.
+
+    ``y_k = c y_{k-1} + g0 u_k + g1 u_{k-1}``. For ``k_d = 0`` the filter is the static
+    gain ``1/k_s`` (``c = g1 = 0``) rather than the marginal Tustin recursion.
+    """
+    k_d = np.asarray(k_d, dtype=float)
+    k_s = np.asarray(k_s, dtype=float)
+    h = dt / 2.0
+    den = k_d + h * k_s
+    lag = k_d > 0
+    c = np.where(lag, (k_d - h * k_s) / np.where(den > 0, den, 1.0), 0.0)
+    g0 = np.where(lag, h / np.where(den > 0, den, 1.0), 1.0 / np.where(k_s > 0, k_s, 1.0))
+    g1 = np.where(lag, g0, 0.0)
+    return as_number(c), as_number(g0), as_number(g1)
+
+
+def static_gain(k_s: Any) -> Any:
+    """``1/k_s``, or 0 where ``k_s = 0`` (an integrator has no static gain to seed)."""
+    k_s = np.asarray(k_s, dtype=float)
+    return as_number(np.where(k_s > 0, 1.0 / np.where(k_s > 0, k_s, 1.0), 0.0))
+

@@ -1,0 +1,51 @@
+"""Compensators of the compliant-motion framework (pure state machines, no I/O).
+
+Admittance (explicit force control, Section 4): :class:`PID`, :class:`AdaptivePI`,
+:class:`AdaptivePID`, :class:`AdaptivePIDVelocity`. Compliance (implicit force control,
+Section 5): :class:`Lag`, :func:`damping_control`, :class:`LagFeedforward`,
+:class:`Impedance`, :class:`StabilityBeta`, :class:`MRACompliance`.
+"""
+
+from .adaptive_compliance import MRACompliance, MRACParams, StabilityBeta, StabilityBetaParams
+from .adaptive_pid import (
+    AdaptivePID,
+    AdaptivePIDParams,
+    AdaptivePIDVelocity,
+    AdaptivePIDVelocityParams,
+    lyapunov_weights,
+)
+from .admittance import PID, AdaptivePI, AdaptivePIParams, PIDParams
+from .base import Compensator
+from .compliance import (
+    Impedance,
+    ImpedanceParams,
+    Lag,
+    LagFeedforward,
+    LagFeedforwardParams,
+    LagParams,
+    damping_control,
+)
+
+__all__ = [
+    "PID",
+    "AdaptivePI",
+    "AdaptivePID",
+    "AdaptivePIDParams",
+    "AdaptivePIDVelocity",
+    "AdaptivePIDVelocityParams",
+    "AdaptivePIParams",
+    "Compensator",
+    "Impedance",
+    "ImpedanceParams",
+    "Lag",
+    "LagFeedforward",
+    "LagFeedforwardParams",
+    "LagParams",
+    "MRACParams",
+    "MRACompliance",
+    "PIDParams",
+    "StabilityBeta",
+    "StabilityBetaParams",
+    "damping_control",
+    "lyapunov_weights",
+]

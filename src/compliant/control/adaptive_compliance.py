@@ -1,0 +1,225 @@
+"""Implicit force control with adaptive compliance (Sections 5.2 and 5.3).
+
+Compliance mode (``x_c = x_r - x_f``). Both compensators are the lag-plus-feedforward
+law (70) with time-varying gains; neither needs the force rate. SPEC sections 3.3-3.4.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any, Literal
+
+import numpy as np
+
+from .._numeric import as_number, check_params, lowpass_coefficients, require_finite
+from .adaptive_pid import leaky_integral
+from .compliance import ForceFilterCompensator, lead_lag_output
+
+__all__ = ["MRACompliance", "MRACParams", "StabilityBeta", "StabilityBetaParams"]
+
+
+@dataclass(frozen=True, slots=True)
+class StabilityBetaParams:
+    """Stability-based adaptive ``beta`` (Section 5.2, Appendix III).
+
+    ``beta(F) = beta0 + gamma (1 - exp((F_m - F)/tau))``: ``beta`` rises when the force
+    exceeds the static target ``F_m = k_m x_ss`` (52) and falls below it. Sufficient
+    stability (55): ``beta_m < alpha (a + k_s/k_d)``; conservative (56):
+    ``beta_m/alpha < k_s/k_d``, with ``beta_m`` from :meth:`beta_m` (54).
+    """
+
+    dt: float
+    k_d: float
+    k_s: float
+    alpha: float
+    beta0: float
+    gamma: float
+    tau: float
+    F_m: float
+
+    def __post_init__(self) -> None:
+        check_params(self, positive=("dt", "k_d", "tau"), nonnegative=("k_s", "gamma"))
+
+    def beta_m(self) -> Any:
+        """Bound (54), (100): ``beta + F dbeta/dF <= beta0 + gamma (1 + exp(F_m/tau - 2))``."""
+        return as_number(self.beta0 + self.gamma * (1.0 + np.exp(np.asarray(self.F_m) / self.tau - 2.0)))
+
+
+@dataclass(slots=True)
+class StabilityBetaState:
+    k: int = 0
+    F: Any = 0.0
+    F_hat: Any = 0.0
+    beta: Any = 0.0
+    x_f: Any = 0.0
+
+
+class StabilityBeta(ForceFilterCompensator):
+    """Lag-plus-feedforward compliance (70) with the force-dependent ``beta(F)`` of (53).
+
+    >>> p = StabilityBetaParams(dt=0.001, k_d=0.05, k_s=1.0, alpha=0.002, beta0=0.0101,
+    ...                         gamma=0.012, tau=5.0, F_m=10.0)
+    >>> c = StabilityBeta(p)
+    >>> _ = c.step(10.0)
+    >>> c.state.beta == p.beta0  # at F = F_m, beta = beta0
+    True
+    """
+
+    inputs = ("F",)
+    signal_names = ("beta", "F_hat", "x_f")
+
+    def __init__(self, params: StabilityBetaParams) -> None:
+        super().__init__(params)
+        self._setup_filter(params.k_d, params.k_s, params.dt)
+
+    def _initial_state(self) -> StabilityBetaState:
+        return StabilityBetaState(beta=self.params.beta0)
+
+    def step(self, F: Any) -> Any:
+        """One sample: measured force ``F`` in, ``x_f`` out."""
+        require_finite(F, "force F")
+        s, p = self.state, self.params
+        F_hat = self._filter(F)
+        s.k += 1
+        u = (p.F_m - F) / p.tau
+        s.beta = p.beta0 + p.gamma * (1.0 - (math.exp(u) if u.__class__ is float else np.exp(u)))
+        s.x_f = lead_lag_output(p.alpha, s.beta, p.k_d, p.k_s, F, F_hat)
+        return s.x_f
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class MRACParams:
+    """Model-reference adaptive compliance (Section 5.3, Appendix IV).
+
+    Target dynamics (62)-(63): ``(tau_m/k_m) F_m' + F_m/k_m = k_d x_r' + k_s x_r``.
+    Adaptation (67)-(68) with ``e = F - F_m``::
+
+        alpha = alpha0 + gamma1  ∫e F' dt + gamma2  e F' - sigma1 ∫alpha dt
+        beta  = beta0  + lambda1 ∫e F  dt + lambda2 e F  - sigma2 ∫beta  dt
+
+    ``alpha_form="by-parts"`` (default) evaluates ``∫e F' dt`` by (69), which needs no
+    force rate; ``"integral"`` integrates ``e F'`` with ``F'`` the derivative of ``F``
+    low-passed at ``omega_f`` rad/s (also used for ``gamma2 > 0``). The two agree while
+    ``F`` is continuous; where ``F`` jumps the by-parts form counts the jump.
+    """
+
+    dt: float
+    tau_m: float
+    k_m: float
+    k_d: float
+    k_s: float
+    alpha0: float
+    beta0: float
+    gamma1: float
+    lambda1: float
+    gamma2: float = 0.0
+    lambda2: float = 0.0
+    sigma1: float = 0.0
+    sigma2: float = 0.0
+    alpha_form: Literal["by-parts", "integral"] = "by-parts"
+    omega_f: float = 100.0
+
+    def __post_init__(self) -> None:
+        check_params(
+            self,
+            positive=("dt", "tau_m", "k_m", "k_d", "omega_f"),
+            nonnegative=("k_s", "gamma1", "gamma2", "lambda1", "lambda2", "sigma1", "sigma2"),
+        )
+        if self.alpha_form not in ("by-parts", "integral"):
+            raise ValueError(
+                f"MRACParams.alpha_form must be 'by-parts' or 'integral', got {self.alpha_form!r}"
+            )
+
+
+@dataclass(slots=True)
+class MRACState:
+    k: int = 0
+    F: Any = 0.0  # last force sample
+    F_hat: Any = 0.0  # F / (k_d s + k_s)
+    x_r: Any = 0.0  # last reference
+    z: Any = 0.0  # state of the target model's strictly proper part
+    F_m: Any = 0.0  # target force (62)
+    e: Any = 0.0  # F - F_m
+    eF: Any = 0.0
+    int_eF: Any = 0.0  # ∫e F dt
+    int_eFdot: Any = 0.0  # ∫e F' dt
+    S: Any = 0.0  # ∫F F_m' dt (by-parts form)
+    C0: Any = 0.0  # F(0)^2/2 - F_m(0) F(0)
+    F_f: Any = 0.0  # low-passed F (integral form, gamma2)
+    F_dot: Any = 0.0
+    eFdot: Any = 0.0
+    alpha: Any = 0.0
+    beta: Any = 0.0
+    int_alpha: Any = 0.0
+    int_beta: Any = 0.0
+    x_f: Any = 0.0
+
+
+class MRACompliance(ForceFilterCompensator):
+    """Model-reference adaptive lag-plus-feedforward compliance (67)-(70).
+
+    ``step(F, x_r)`` takes the measured force and the reference penetration ``x_r``
+    (the reference position measured from the nominal surface, which the target
+    model (62) relates to ``F_m``). The target model starts at rest, so a reference
+    present at the first sample acts as a step at ``t = 0``:
+    ``F_m(0) = k_m k_d x_r(0) / tau_m``.
+    """
+
+    inputs = ("F", "x_r")
+    signal_names = ("F_m", "e", "alpha", "beta", "F_hat", "x_f")
+
+    def __init__(self, params: MRACParams) -> None:
+        super().__init__(params)
+        p = params
+        self._h = h = p.dt / 2.0
+        self._setup_filter(p.k_d, p.k_s, p.dt)
+        # F_m = (k_m k_d / tau_m) x_r + z,  tau_m z' + z = k_m (k_s - k_d/tau_m) x_r
+        self._d0 = as_number(p.k_m * p.k_d / p.tau_m)
+        self._cz = as_number((p.tau_m - h) / (p.tau_m + h))
+        self._gz = as_number(h * p.k_m * (p.k_s - p.k_d / p.tau_m) / (p.tau_m + h))
+        self._by_parts = p.alpha_form == "by-parts"
+        self._need_rate = not self._by_parts or bool(np.any(np.asarray(p.gamma2) != 0))
+        self._rc, self._rg = lowpass_coefficients(p.omega_f, p.dt)
+
+    def _initial_state(self) -> MRACState:
+        p = self.params
+        return MRACState(alpha=p.alpha0, beta=p.beta0)
+
+    def step(self, F: Any, x_r: Any) -> Any:
+        """One sample: measured force ``F`` and reference penetration ``x_r`` in."""
+        require_finite(F, "force F")
+        require_finite(x_r, "reference x_r")
+        s, p = self.state, self.params
+        started = s.k > 0
+        h = self._h if started else 0.0
+        F_prev, F_m_prev = s.F, s.F_m
+        if started:
+            s.z = self._cz * s.z + self._gz * (x_r + s.x_r)
+        s.x_r = x_r
+        s.F_m = F_m = self._d0 * x_r + s.z
+        e = F - F_m
+        eF = e * F
+        s.int_eF += h * (eF + s.eF)
+        if self._need_rate:
+            s.F_f = self._rc * s.F_f + self._rg * (F + F_prev) if started else F
+            s.F_dot = p.omega_f * (F - s.F_f)
+        if self._by_parts:  # (69)
+            if started:
+                s.S += 0.5 * (F_m - F_m_prev) * (F + F_prev)
+            else:
+                s.C0 = 0.5 * F * F - F_m * F
+            s.int_eFdot = 0.5 * F * F - F_m * F + s.S - s.C0
+        else:
+            eFdot = e * s.F_dot
+            s.int_eFdot += h * (eFdot + s.eFdot)
+            s.eFdot = eFdot
+        F_hat = self._filter(F)
+        s.e, s.eF = e, eF
+        s.k += 1
+        base_alpha = p.alpha0 + p.gamma1 * s.int_eFdot + p.gamma2 * e * s.F_dot
+        base_beta = p.beta0 + p.lambda1 * s.int_eF + p.lambda2 * eF
+        s.alpha, s.int_alpha = leaky_integral(base_alpha, p.sigma1, h, s.int_alpha, s.alpha)
+        s.beta, s.int_beta = leaky_integral(base_beta, p.sigma2, h, s.int_beta, s.beta)
+        s.x_f = lead_lag_output(s.alpha, s.beta, p.k_d, p.k_s, F, F_hat)
+        return s.x_f

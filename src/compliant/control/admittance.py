@@ -1,0 +1,141 @@
+"""Explicit force control with fixed and adaptive-proportional gains (Section 4).
+
+Admittance mode: ``e = F_r - F``, ``x_c = x_r + x_f``, ``x_f = K(s) e`` (SPEC section 2).
+Integrals use the trapezoidal rule at the period ``dt``, as the paper does.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+from .._numeric import check_params, lowpass_coefficients, require_finite
+from .base import Compensator
+
+__all__ = ["PID", "AdaptivePI", "AdaptivePIParams", "PIDParams"]
+
+
+@dataclass(frozen=True, slots=True)
+class PIDParams:
+    """Fixed-gain PID force compensator ``x_f = k_p e + k_i ∫e dt + k_d e'``.
+
+    ``k_d = 0`` gives the fixed PI compensator of (21)-(26). ``e'`` is the derivative of
+    the error low-passed at ``omega_f`` rad/s (first order, SPEC section 2.1).
+    """
+
+    dt: float
+    k_p: float
+    k_i: float
+    k_d: float = 0.0
+    omega_f: float = 100.0
+
+    def __post_init__(self) -> None:
+        check_params(self, positive=("dt", "omega_f"), nonnegative=("k_p", "k_i", "k_d"))
+
+
+@dataclass(slots=True)
+class PIDState:
+    k: int = 0  # samples taken since reset
+    e: Any = 0.0  # last force error
+    e_f: Any = 0.0  # low-passed error
+    e_dot: Any = 0.0  # derivative of e_f
+    integral: Any = 0.0  # ∫e dt
+    x_f: Any = 0.0
+
+
+class PID(Compensator):
+    """Fixed-gain PI/PID admittance compensator (the paper's non-adaptive baseline).
+
+    >>> pi = PID(PIDParams(dt=0.001, k_p=0.004, k_i=0.1))
+    >>> round(pi.step(10.0, 0.0), 6)  # first sample: integral still 0
+    0.04
+    """
+
+    mode = "admittance"
+    inputs = ("F_r", "F")
+    signal_names = ("e", "e_dot", "x_f")
+
+    def __init__(self, params: PIDParams) -> None:
+        super().__init__(params)
+        self._h = params.dt / 2.0
+        self._c, self._g = lowpass_coefficients(params.omega_f, params.dt)
+
+    def _initial_state(self) -> PIDState:
+        return PIDState()
+
+    def step(self, F_r: Any, F: Any) -> Any:
+        """One sample: force setpoint ``F_r`` and measured force ``F`` in, ``x_f`` out."""
+        e = F_r - F
+        require_finite(e, "force error F_r - F")
+        s, p = self.state, self.params
+        if s.k:
+            s.integral += self._h * (e + s.e)
+            s.e_f = self._c * s.e_f + self._g * (e + s.e)
+        else:
+            s.e_f = e
+        s.e_dot = p.omega_f * (e - s.e_f)
+        s.e = e
+        s.k += 1
+        s.x_f = p.k_p * e + p.k_i * s.integral + p.k_d * s.e_dot
+        return s.x_f
+
+
+@dataclass(frozen=True, slots=True)
+class AdaptivePIParams:
+    """Adaptive PI force compensator (27), (31): ``k_p = k_p0 + alpha e^2``.
+
+    Stability for every gain history (29): ``0 < k_i < a (k_p0 + b'/(b k_e))``.
+    """
+
+    dt: float
+    k_p0: float
+    k_i: float
+    alpha: float
+
+    def __post_init__(self) -> None:
+        check_params(self, positive=("dt", "k_i"), nonnegative=("k_p0", "alpha"))
+
+
+@dataclass(slots=True)
+class AdaptivePIState:
+    k: int = 0
+    e: Any = 0.0
+    integral: Any = 0.0
+    k_p: Any = 0.0
+    x_f: Any = 0.0
+
+
+class AdaptivePI(Compensator):
+    """Adaptive PI: ``x_f = (k_p0 + alpha e^2) e + k_i ∫e dt`` (27), (31), (71).
+
+    No force rate is needed. The mechanical analogue (32) is a nonlinear spring
+    ``1/k_p`` in series with a damper ``1/k_i``.
+
+    >>> c = AdaptivePI(AdaptivePIParams(dt=0.001, k_p0=0.004, k_i=0.1, alpha=1e-4))
+    >>> round(c.step(10.0, 0.0), 6), round(c.state.k_p, 6)
+    (0.14, 0.014)
+    """
+
+    mode = "admittance"
+    inputs = ("F_r", "F")
+    signal_names = ("e", "k_p", "x_f")
+
+    def __init__(self, params: AdaptivePIParams) -> None:
+        super().__init__(params)
+        self._h = params.dt / 2.0
+
+    def _initial_state(self) -> AdaptivePIState:
+        return AdaptivePIState(k_p=self.params.k_p0)
+
+    def step(self, F_r: Any, F: Any) -> Any:
+        """One sample: force setpoint ``F_r`` and measured force ``F`` in, ``x_f`` out."""
+        e = F_r - F
+        require_finite(e, "force error F_r - F")
+        s, p = self.state, self.params
+        if s.k:
+            s.integral += self._h * (e + s.e)
+        s.e = e
+        s.k += 1
+        s.k_p = p.k_p0 + p.alpha * e * e
+        s.x_f = s.k_p * e + p.k_i * s.integral
+        return s.x_f

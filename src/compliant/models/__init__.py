@@ -1,0 +1,15 @@
+"""Plants, environments and sensors (no compensators here)."""
+
+from .axis import ServoAxis, ServoAxisParams
+from .environment import Surface, SurfaceParams, series_stiffness
+from .sensor import ForceSensor, ForceSensorParams
+
+__all__ = [
+    "ForceSensor",
+    "ForceSensorParams",
+    "ServoAxis",
+    "ServoAxisParams",
+    "Surface",
+    "SurfaceParams",
+    "series_stiffness",
+]

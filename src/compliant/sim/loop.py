@@ -1,0 +1,112 @@
+"""The fixed-step loop where a compensator, the servo axis and its surface meet.
+
+At each control sample ``t_k = k dt``: the surface gives the true force, the sensor the
+measured one, the compensator ``x_f``, and the command ``x_c = x_r +/- x_f`` (admittance /
+compliance) is held while the axis advances one period. Nothing else couples them.
+"""
+
+from __future__ import annotations
+
+from operator import attrgetter
+from typing import Any
+
+import numpy as np
+
+from ..control.base import Compensator
+from ..models import ForceSensor, ServoAxis
+from .result import Result
+
+__all__ = ["simulate"]
+
+_SIGNATURES = {
+    ("F_r", "F"): 0,
+    ("F_r", "F", "v"): 1,
+    ("F",): 2,
+    ("F", "x_r"): 3,
+}
+
+
+def simulate(
+    compensator: Compensator,
+    axis: ServoAxis,
+    sensor: ForceSensor,
+    *,
+    x_r: np.ndarray,
+    F_r: np.ndarray | None = None,
+    F_target: np.ndarray | None = None,
+    s: np.ndarray | float = 0.0,
+    x0: float | None = None,
+    meta: dict[str, Any] | None = None,
+) -> Result:
+    """Run the loop over the samples of ``x_r`` (one per control period ``axis.dt``).
+
+    - ``x_r``: reference position at each sample (applied from ``t = 0``);
+    - ``F_r``: force setpoint, required in admittance mode (it is also ``F_target``);
+    - ``F_target``: the target force for a compliance run (MRAC records its own ``F_m``);
+    - ``s``: tangent position at each sample (for stiffness that varies along the surface);
+    - ``x0``: initial position, at rest (default: on the surface, ``x_e``).
+
+    The compensator's ``dt`` must equal the axis period. Returns a :class:`Result` with
+    columns ``t, x, v, x_r, x_c, x_f, k_e, F, F_meas, F_target`` and the compensator's
+    signals.
+    """
+    dt = axis.dt
+    if not np.isclose(compensator.params.dt, dt, rtol=1e-12, atol=0.0):
+        raise ValueError(f"compensator dt {compensator.params.dt} differs from the loop period {dt}")
+    signature = _SIGNATURES.get(compensator.inputs)
+    if signature is None:
+        raise TypeError(f"{type(compensator).__name__} takes unsupported inputs {compensator.inputs}")
+    admittance = compensator.mode == "admittance"
+    if admittance and F_r is None:
+        raise ValueError(f"{type(compensator).__name__} is an admittance compensator: give F_r")
+    n = len(x_r)
+    t = np.arange(n) * dt
+    surface = axis.surface
+    x_e = surface.params.x_e
+    k_e = np.broadcast_to(surface.stiffness(t, s), (n,)).tolist()
+    x_r_list = np.asarray(x_r, dtype=float).tolist()
+    F_r_list = np.asarray(F_r, dtype=float).tolist() if F_r is not None else [0.0] * n
+    sign = 1.0 if admittance else -1.0
+    step, force, measure, advance = compensator.step, surface.force, sensor.measure, axis.advance
+    signals = attrgetter(*compensator.signal_names)
+    compensator.reset()
+    sensor.reset()
+    axis.events = 0
+    x, v = (x_e if x0 is None else float(x0)), 0.0
+    rows: list[tuple[float, ...]] = []
+    logged: list[Any] = []
+    for k in range(n):
+        kek, xr = k_e[k], x_r_list[k]
+        F = force(x, v, kek)
+        Fm = measure(F)
+        if signature == 0:
+            x_f = step(F_r_list[k], Fm)
+        elif signature == 1:
+            x_f = step(F_r_list[k], Fm, v)
+        elif signature == 2:
+            x_f = step(Fm)
+        else:
+            x_f = step(Fm, xr - x_e)
+        x_c = xr + sign * x_f
+        rows.append((x, v, x_c, x_f, F, Fm))
+        logged.append(signals(compensator.state))
+        x, v = advance(x, v, x_c, kek)
+    data = np.array(rows).reshape(n, 6)
+    columns = {"t": t, "x": data[:, 0], "v": data[:, 1], "x_r": np.asarray(x_r, dtype=float)}
+    columns.update(x_c=data[:, 2], x_f=data[:, 3], k_e=np.asarray(k_e), F=data[:, 4], F_meas=data[:, 5])
+    sig = np.array(logged, dtype=float).reshape(n, -1)
+    named = dict(zip(compensator.signal_names, sig.T, strict=True))
+    if admittance:
+        columns["F_r"] = np.asarray(F_r, dtype=float)
+        columns["F_target"] = columns["F_r"]
+    elif "F_m" in named:
+        columns["F_target"] = named["F_m"]
+    elif F_target is not None:
+        columns["F_target"] = np.asarray(F_target, dtype=float)
+    else:
+        raise ValueError(f"{type(compensator).__name__} has no target force: give F_target")
+    for name, values in named.items():
+        columns.setdefault(name, values)
+    info = {"controller": type(compensator).__name__, "mode": compensator.mode, "dt": dt}
+    info["rk4_periods"] = axis.events
+    return Result(columns, {**info, **(meta or {})})

@@ -1,0 +1,80 @@
+"""A recorded run: named columns over time, export to CSV and a summary dict."""
+
+from __future__ import annotations
+
+import csv
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+__all__ = ["GAIN_SIGNALS", "Result"]
+
+#: Adapted gains, by the paper's symbols, summarised when a run records them.
+GAIN_SIGNALS = ("k_p", "k_d", "k_v", "g", "alpha", "beta")
+
+
+class Result:
+    """Columns of equal length (``t`` first) and the run's metadata."""
+
+    def __init__(self, columns: dict[str, np.ndarray], meta: dict[str, Any]) -> None:
+        self.columns = columns
+        self.meta = meta
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        return self.columns[name]
+
+    @property
+    def t(self) -> np.ndarray:
+        return self.columns["t"]
+
+    def at(self, name: str, t: float) -> float:
+        """The value of column ``name`` at the sample nearest to time ``t``."""
+        return float(self.columns[name][int(np.argmin(np.abs(self.t - t)))])
+
+    def window(self, name: str, t0: float, t1: float) -> np.ndarray:
+        """The samples of ``name`` with ``t0 <= t <= t1``."""
+        t = self.t
+        return self.columns[name][(t >= t0 - 1e-12) & (t <= t1 + 1e-12)]
+
+    def to_csv(self, path: str | Path, *, extra: dict[str, Any] | None = None) -> None:
+        """Write the columns with a header row (``extra``: constant columns put first)."""
+        extra = extra or {}
+        names = list(self.columns)
+        with open(path, "w", newline="") as f:
+            writer = csv.writer(f)
+            writer.writerow([*extra, *names])
+            prefix = [str(v) for v in extra.values()]
+            data = np.column_stack([self.columns[n] for n in names])
+            writer.writerows([*prefix, *map(repr, row)] for row in data.tolist())
+
+    def summary(self) -> dict[str, Any]:
+        """Figures of the run: final and peak force, errors, adapted gains."""
+        c, t = self.columns, self.t
+        error = c["F"] - c["F_target"]
+        second_half = t >= t[-1] / 2.0
+        out: dict[str, Any] = dict(self.meta)
+        out.update(
+            samples=len(t),
+            duration=float(t[-1]),
+            F_final=float(c["F"][-1]),
+            F_target_final=float(c["F_target"][-1]),
+            peak_force=float(np.max(c["F"])),
+            peak_x_f=float(np.max(np.abs(c["x_f"]))),
+            rms_error=float(np.sqrt(np.mean(error**2))),
+            rms_error_second_half=float(np.sqrt(np.mean(error[second_half] ** 2))),
+            max_abs_error_second_half=float(np.max(np.abs(error[second_half]))),
+        )
+        gains = {
+            name: {
+                "initial": float(c[name][0]),
+                "final": float(c[name][-1]),
+                "min": float(np.min(c[name])),
+                "max": float(np.max(c[name])),
+            }
+            for name in GAIN_SIGNALS
+            if name in c
+        }
+        if gains:
+            out["gains"] = gains
+        return out
