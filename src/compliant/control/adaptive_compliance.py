@@ -16,7 +16,47 @@ from .._numeric import as_number, check_params, lowpass_coefficients, require_fi
 from .adaptive_pid import leaky_integral
 from .compliance import ForceFilterCompensator, lead_lag_output
 
-__all__ = ["MRACompliance", "MRACParams", "StabilityBeta", "StabilityBetaParams"]
+__all__ = [
+    "MRACParams",
+    "MRACompliance",
+    "StabilityBeta",
+    "StabilityBetaParams",
+    "TargetModel",
+]
+
+
+class TargetModel:
+    """The user's target interaction dynamics (62)-(63), sampled by the trapezoidal rule.
+
+    ``(tau_m/k_m) F_m' + F_m/k_m = k_d x_r' + k_s x_r``, i.e.
+    ``F_m = k_m (k_d s + k_s)/(tau_m s + 1) x_r``, realised as
+    ``F_m = (k_m k_d/tau_m) x_r + z`` with ``tau_m z' + z = k_m (k_s - k_d/tau_m) x_r``.
+    It starts at rest, so a reference present at the first sample is a step at
+    ``t = 0``: ``F_m(0) = k_m k_d x_r(0)/tau_m`` (2.5 lb in Section 6.2).
+
+    >>> m = TargetModel(tau_m=0.2, k_m=50.0, k_d=0.05, k_s=1.0, dt=0.001)
+    >>> F_m = m.response([0.2] * 3001)
+    >>> round(F_m[0], 6), round(F_m[-1], 6)
+    (2.5, 10.0)
+    """
+
+    def __init__(self, tau_m: Any, k_m: Any, k_d: Any, k_s: Any, dt: float) -> None:
+        h = dt / 2.0
+        self.d0 = as_number(k_m * k_d / tau_m)
+        self._c = as_number((tau_m - h) / (tau_m + h))
+        self._g = as_number(h * k_m * (k_s - k_d / tau_m) / (tau_m + h))
+
+    def advance(self, z: Any, x_r_prev: Any, x_r: Any) -> Any:
+        """The state ``z`` one sample later, for references ``x_r_prev`` then ``x_r``."""
+        return self._c * z + self._g * (x_r + x_r_prev)
+
+    def response(self, x_r: Any) -> np.ndarray:
+        """``F_m`` over a whole reference sequence, from rest."""
+        x = np.asarray(x_r, dtype=float)
+        z = np.zeros_like(x)
+        for k in range(1, len(x)):
+            z[k] = self.advance(z[k - 1], x[k - 1], x[k])
+        return self.d0 * x + z
 
 
 @dataclass(frozen=True, slots=True)
@@ -138,7 +178,7 @@ class MRACState:
     F: Any = 0.0  # last force sample
     F_hat: Any = 0.0  # F / (k_d s + k_s)
     x_r: Any = 0.0  # last reference
-    z: Any = 0.0  # state of the target model's strictly proper part
+    z: Any = 0.0  # target model state (TargetModel)
     F_m: Any = 0.0  # target force (62)
     e: Any = 0.0  # F - F_m
     eF: Any = 0.0
@@ -172,12 +212,9 @@ class MRACompliance(ForceFilterCompensator):
     def __init__(self, params: MRACParams) -> None:
         super().__init__(params)
         p = params
-        self._h = h = p.dt / 2.0
+        self._h = p.dt / 2.0
         self._setup_filter(p.k_d, p.k_s, p.dt)
-        # F_m = (k_m k_d / tau_m) x_r + z,  tau_m z' + z = k_m (k_s - k_d/tau_m) x_r
-        self._d0 = as_number(p.k_m * p.k_d / p.tau_m)
-        self._cz = as_number((p.tau_m - h) / (p.tau_m + h))
-        self._gz = as_number(h * p.k_m * (p.k_s - p.k_d / p.tau_m) / (p.tau_m + h))
+        self.target = TargetModel(p.tau_m, p.k_m, p.k_d, p.k_s, p.dt)
         self._by_parts = p.alpha_form == "by-parts"
         self._need_rate = not self._by_parts or bool(np.any(np.asarray(p.gamma2) != 0))
         self._rc, self._rg = lowpass_coefficients(p.omega_f, p.dt)
@@ -185,6 +222,7 @@ class MRACompliance(ForceFilterCompensator):
     def _initial_state(self) -> MRACState:
         p = self.params
         return MRACState(alpha=p.alpha0, beta=p.beta0)
+
 
     def step(self, F: Any, x_r: Any) -> Any:
         """One sample: measured force ``F`` and reference penetration ``x_r`` in."""
@@ -195,9 +233,9 @@ class MRACompliance(ForceFilterCompensator):
         h = self._h if started else 0.0
         F_prev, F_m_prev = s.F, s.F_m
         if started:
-            s.z = self._cz * s.z + self._gz * (x_r + s.x_r)
+            s.z = self.target.advance(s.z, s.x_r, x_r)
         s.x_r = x_r
-        s.F_m = F_m = self._d0 * x_r + s.z
+        s.F_m = F_m = self.target.d0 * x_r + s.z
         e = F - F_m
         eF = e * F
         s.int_eF += h * (eF + s.eF)

@@ -1,6 +1,6 @@
 """The simulation loop and its recorded results."""
 
-from .loop import simulate
+from .loop import SimulationDiverged, simulate
 from .result import Result
 
-__all__ = ["Result", "simulate"]
+__all__ = ["Result", "SimulationDiverged", "simulate"]

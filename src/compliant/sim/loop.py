@@ -12,11 +12,16 @@ from typing import Any
 
 import numpy as np
 
+from .._numeric import NonFiniteInputError
 from ..control.base import Compensator
 from ..models import ForceSensor, ServoAxis
 from .result import Result
 
-__all__ = ["simulate"]
+__all__ = ["SimulationDiverged", "simulate"]
+
+
+class SimulationDiverged(RuntimeError):
+    """The simulated loop produced a non-finite signal (an unstable loop, say)."""
 
 _SIGNATURES = {
     ("F_r", "F"): 0,
@@ -75,22 +80,26 @@ def simulate(
     x, v = (x_e if x0 is None else float(x0)), 0.0
     rows: list[tuple[float, ...]] = []
     logged: list[Any] = []
-    for k in range(n):
-        kek, xr = k_e[k], x_r_list[k]
-        F = force(x, v, kek)
-        Fm = measure(F)
-        if signature == 0:
-            x_f = step(F_r_list[k], Fm)
-        elif signature == 1:
-            x_f = step(F_r_list[k], Fm, v)
-        elif signature == 2:
-            x_f = step(Fm)
-        else:
-            x_f = step(Fm, xr - x_e)
-        x_c = xr + sign * x_f
-        rows.append((x, v, x_c, x_f, F, Fm))
-        logged.append(signals(compensator.state))
-        x, v = advance(x, v, x_c, kek)
+    k = 0
+    try:
+        for k in range(n):
+            kek, xr = k_e[k], x_r_list[k]
+            F = force(x, v, kek)
+            Fm = measure(F)
+            if signature == 0:
+                x_f = step(F_r_list[k], Fm)
+            elif signature == 1:
+                x_f = step(F_r_list[k], Fm, v)
+            elif signature == 2:
+                x_f = step(Fm)
+            else:
+                x_f = step(Fm, xr - x_e)
+            x_c = xr + sign * x_f
+            rows.append((x, v, x_c, x_f, F, Fm))
+            logged.append(signals(compensator.state))
+            x, v = advance(x, v, x_c, kek)
+    except NonFiniteInputError as exc:
+        raise SimulationDiverged(f"the loop diverged at t = {k * dt:.4f} s ({exc})") from None
     data = np.array(rows).reshape(n, 6)
     columns = {"t": t, "x": data[:, 0], "v": data[:, 1], "x_r": np.asarray(x_r, dtype=float)}
     columns.update(x_c=data[:, 2], x_f=data[:, 3], k_e=np.asarray(k_e), F=data[:, 4], F_meas=data[:, 5])

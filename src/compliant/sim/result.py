@@ -65,6 +65,8 @@ class Result:
             rms_error_second_half=float(np.sqrt(np.mean(error[second_half] ** 2))),
             max_abs_error_second_half=float(np.max(np.abs(error[second_half]))),
         )
+        if "e_m" in c:  # adaptive PID: how closely e follows its reference model (17)
+            out["rms_e_minus_e_m"] = float(np.sqrt(np.mean((c["e"] - c["e_m"]) ** 2)))
         gains = {
             name: {
                 "initial": float(c[name][0]),

@@ -1,0 +1,139 @@
+"""Figures from recorded runs (matplotlib, Agg backend: the library never opens a window)."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from ..sim import Result  # noqa: E402
+from ..sim.result import GAIN_SIGNALS  # noqa: E402
+
+__all__ = [
+    "plot_adaptive_pid",
+    "plot_force",
+    "plot_gains",
+    "plot_run",
+    "stiffness_changes",
+]
+
+_LABELS = {
+    "k_p": "$k_p$",
+    "k_d": "$k_d$",
+    "k_v": "$k_v$",
+    "g": "$g$",
+    "alpha": r"$\alpha$",
+    "beta": r"$\beta$",
+}
+
+
+def stiffness_changes(result: Result) -> list[tuple[float, float, float]]:
+    """``(t, k_e before, k_e after)`` for each sample where the stiffness changes."""
+    k_e, t = result["k_e"], result.t
+    idx = np.flatnonzero(np.diff(k_e)) + 1
+    return [(float(t[i]), float(k_e[i - 1]), float(k_e[i])) for i in idx]
+
+
+def _mark_changes(ax: Any, result: Result) -> None:
+    for t, before, after in stiffness_changes(result):
+        ax.axvline(t, color="0.5", linestyle=":", linewidth=1.0)
+        ax.annotate(
+            f"$k_e$: {before:g} → {after:g}",
+            xy=(t, 1.0),
+            xycoords=("data", "axes fraction"),
+            xytext=(4, -12),
+            textcoords="offset points",
+            fontsize=8,
+            color="0.35",
+        )
+
+
+def _save(fig: Any, path: str | Path) -> Path:
+    path = Path(path)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path
+
+
+def plot_force(result: Result, path: str | Path, *, title: str, target_label: str) -> Path:
+    """Contact force ``F`` against its setpoint or target, stiffness changes marked."""
+    fig, ax = plt.subplots(figsize=(7.0, 3.6))
+    ax.plot(result.t, result["F_target"], color="tab:orange", linestyle="--", label=target_label)
+    ax.plot(result.t, result["F"], color="tab:blue", label="$F$ (contact force)")
+    _mark_changes(ax, result)
+    ax.set_xlabel("time (s)")
+    ax.set_ylabel("force (lb)")
+    ax.set_title(title, fontsize=10)
+    ax.grid(True, alpha=0.3)
+    ax.legend(loc="lower right", fontsize=8)
+    return _save(fig, path)
+
+
+def plot_gains(
+    result: Result,
+    path: str | Path,
+    *,
+    title: str,
+    names: Sequence[str],
+    expected: dict[str, list[tuple[float, float, float, str]]] | None = None,
+) -> Path:
+    """One panel per adapted gain; ``expected[name]``: ``(t0, t1, value, label)`` segments."""
+    fig, axes = plt.subplots(len(names), 1, figsize=(7.0, 2.4 + 1.6 * len(names)), sharex=True)
+    axes = np.atleast_1d(axes)
+    for ax, name in zip(axes, names, strict=True):
+        ax.plot(result.t, result[name], color="tab:green", label=_LABELS.get(name, name))
+        for t0, t1, value, label in (expected or {}).get(name, []):
+            ax.hlines(value, t0, t1, colors="k", linestyles="--", linewidth=1.0, label=label)
+        _mark_changes(ax, result)
+        ax.set_ylabel(_LABELS.get(name, name))
+        ax.grid(True, alpha=0.3)
+        ax.legend(loc="best", fontsize=8)
+    axes[0].set_title(title, fontsize=10)
+    axes[-1].set_xlabel("time (s)")
+    return _save(fig, path)
+
+
+def plot_run(result: Result, path: str | Path, *, title: str) -> Path:
+    """The figure ``compliant run`` writes: force against target, and any adapted gains."""
+    gains = [n for n in GAIN_SIGNALS if n in result.columns]
+    fig, axes = plt.subplots(1 + len(gains), 1, figsize=(7.0, 3.2 + 1.8 * len(gains)), sharex=True)
+    axes = np.atleast_1d(axes)
+    axes[0].plot(result.t, result["F_target"], "--", color="tab:orange", label="target / setpoint")
+    axes[0].plot(result.t, result["F"], color="tab:blue", label="$F$")
+    axes[0].set_ylabel("force")
+    axes[0].set_title(title, fontsize=10)
+    axes[0].legend(loc="best", fontsize=8)
+    for ax, name in zip(axes[1:], gains, strict=True):
+        ax.plot(result.t, result[name], color="tab:green")
+        ax.set_ylabel(_LABELS.get(name, name))
+    for ax in axes:
+        _mark_changes(ax, result)
+        ax.grid(True, alpha=0.3)
+    axes[-1].set_xlabel("time")
+    return _save(fig, path)
+
+
+def plot_adaptive_pid(cases: Sequence[tuple[float, Result]], path: str | Path, *, title: str) -> Path:
+    """Force error ``e`` against the reference-model error ``e_m`` (17), one colour per ``k_e``."""
+    fig, (ax, ax_d) = plt.subplots(2, 1, figsize=(7.0, 5.4), sharex=True)
+    for (k_e, result), colour in zip(cases, plt.cm.viridis(np.linspace(0.0, 0.85, len(cases))), strict=True):
+        rms = float(np.sqrt(np.mean((result["e"] - result["e_m"]) ** 2)))
+        ax.plot(result.t, result["e"], color=colour, label=f"$e$, $k_e$ = {k_e:g} lb/in")
+        ax_d.plot(result.t, result["e"] - result["e_m"], color=colour, label=f"$k_e$ = {k_e:g}: RMS {rms:.3f} lb")
+    ax.plot(cases[0][1].t, cases[0][1]["e_m"], "k--", linewidth=1.0, label="$e_m$ (reference model)")
+    ax.set_ylabel("force error (lb)")
+    ax.set_title(title, fontsize=10)
+    ax.legend(fontsize=8)
+    ax_d.set_ylabel("$e - e_m$ (lb)")
+    ax_d.set_xlabel("time (s)")
+    ax_d.legend(fontsize=8)
+    for a in (ax, ax_d):
+        a.grid(True, alpha=0.3)
+    return _save(fig, path)

@@ -1,0 +1,59 @@
+"""Writing a run's files so that a failure never leaves a half-written or clobbered file."""
+
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+from ..scenarios import Case
+
+__all__ = ["prepare_out", "write_atomic", "write_cases", "write_json"]
+
+
+def prepare_out(out: str | Path) -> Path:
+    """Create the output folder (``ValueError`` if the path exists and is not a folder)."""
+    out = Path(out)
+    if out.exists() and not out.is_dir():
+        raise ValueError(f"--out {str(out)!r} exists and is not a directory")
+    out.mkdir(parents=True, exist_ok=True)
+    return out
+
+
+def write_atomic(path: Path, write: Callable[[Path], Any]) -> Path:
+    """Call ``write(tmp)`` on a temporary file beside ``path``, then rename it into place."""
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=path.suffix)
+    os.close(fd)
+    try:
+        write(Path(tmp))
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    return path
+
+
+def write_json(path: Path, data: Any) -> Path:
+    """``data`` as indented JSON (atomically)."""
+    return write_atomic(path, lambda tmp: tmp.write_text(json.dumps(data, indent=2) + "\n"))
+
+
+def write_cases(out: Path, cases: list[Case], sweep_key: str | None) -> Path:
+    """``timeseries.csv``: one run, or a sweep in long form with the swept key first."""
+
+    def write(tmp: Path) -> None:
+        if sweep_key is None:
+            cases[0].result.to_csv(tmp)
+            return
+        with open(tmp, "w", newline="") as f:
+            for i, case in enumerate(cases):
+                part = tmp.with_name(tmp.name + f".{i}")
+                case.result.to_csv(part, extra={sweep_key: case.value})
+                lines = part.read_text().splitlines(keepends=True)
+                part.unlink()
+                f.writelines(lines if i == 0 else lines[1:])
+
+    return write_atomic(out / "timeseries.csv", write)

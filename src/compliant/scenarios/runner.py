@@ -1,0 +1,80 @@
+"""From a :class:`Scenario` to components, reference signals and recorded runs."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from ..control.adaptive_compliance import TargetModel
+from ..control.base import Compensator
+from ..control.registry import COMPENSATORS
+from ..models import ForceSensor, ServoAxis, Surface
+from ..sim import Result, simulate
+from .schema import Scenario, with_value
+
+__all__ = ["Case", "build_compensator", "run", "run_cases", "signals"]
+
+
+@dataclass(frozen=True)
+class Case:
+    """One run of a scenario: the swept value (``None`` without a sweep) and its result."""
+
+    value: Any
+    result: Result
+
+
+def build_compensator(scenario: Scenario) -> Compensator:
+    """The scenario's compensator, at the scenario's control period."""
+    return COMPENSATORS[scenario.controller_type].build(**scenario.controller, dt=scenario.dt)
+
+
+def signals(scenario: Scenario) -> dict[str, np.ndarray]:
+    """Sample times ``t``, normal reference ``x_r``, tangent position ``s`` and ``F_r``."""
+    t = np.arange(scenario.samples) * scenario.dt
+    ref = scenario.reference
+    phase = np.minimum(t / ref.s_duration, 1.0)
+    out = {
+        "t": t,
+        "x_r": np.full_like(t, ref.x_r),
+        "s": ref.s0 + ref.s_travel * (1.0 - np.cos(np.pi * phase)) / 2.0,
+    }
+    if scenario.setpoint is not None:
+        sp = scenario.setpoint
+        ramp = np.minimum(t / sp.rise_time, 1.0) if sp.rise_time > 0 else np.ones_like(t)
+        out["F_r"] = sp.F_r * (1.0 - np.cos(np.pi * ramp)) / 2.0
+    return out
+
+
+def run(scenario: Scenario) -> Result:
+    """Simulate the scenario once (ignoring any sweep)."""
+    compensator = build_compensator(scenario)
+    axis = ServoAxis(scenario.axis, Surface(scenario.surface), scenario.dt)
+    sensor = ForceSensor(scenario.sensor, scenario.dt)
+    sig = signals(scenario)
+    F_target = None
+    if scenario.target is not None and compensator.mode == "compliance":
+        tg = scenario.target
+        model = TargetModel(tg.tau_m, tg.k_m, tg.k_d, tg.k_s, scenario.dt)
+        F_target = model.response(sig["x_r"] - scenario.surface.x_e)
+    meta = {"scenario": scenario.name, "controller_type": scenario.controller_type}
+    return simulate(
+        compensator,
+        axis,
+        sensor,
+        x_r=sig["x_r"],
+        F_r=sig.get("F_r"),
+        F_target=F_target,
+        s=sig["s"],
+        x0=scenario.reference.x0,
+        meta=meta,
+    )
+
+
+def run_cases(scenario: Scenario) -> list[Case]:
+    """One :class:`Case` per value of the scenario's sweep, or a single case without one."""
+    if scenario.sweep is None:
+        return [Case(None, run(scenario))]
+    key, values = scenario.sweep
+    return [Case(value, run(with_value(scenario, key, value))) for value in values]
