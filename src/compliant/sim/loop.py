@@ -38,7 +38,7 @@ def simulate(
     *,
     x_r: np.ndarray,
     F_r: np.ndarray | None = None,
-    F_target: np.ndarray | None = None,
+    F_target: np.ndarray | float | None = None,
     s: np.ndarray | float = 0.0,
     x0: float | None = None,
     meta: dict[str, Any] | None = None,
@@ -64,6 +64,8 @@ def simulate(
     admittance = compensator.mode == "admittance"
     if admittance and F_r is None:
         raise ValueError(f"{type(compensator).__name__} is an admittance compensator: give F_r")
+    if not admittance and F_target is None and "F_m" not in compensator.signal_names:
+        raise ValueError(f"{type(compensator).__name__} has no target force: give F_target")
     n = len(x_r)
     t = np.arange(n) * dt
     surface = axis.surface
@@ -110,10 +112,8 @@ def simulate(
         columns["F_target"] = columns["F_r"]
     elif "F_m" in named:
         columns["F_target"] = named["F_m"]
-    elif F_target is not None:
-        columns["F_target"] = np.asarray(F_target, dtype=float)
     else:
-        raise ValueError(f"{type(compensator).__name__} has no target force: give F_target")
+        columns["F_target"] = np.broadcast_to(np.asarray(F_target, dtype=float), (n,))
     for name, values in named.items():
         columns.setdefault(name, values)
     info = {"controller": type(compensator).__name__, "mode": compensator.mode, "dt": dt}

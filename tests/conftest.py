@@ -1,0 +1,31 @@
+"""Shared fixtures: the paper's one-axis servo and a runner for short loops."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from compliant.models import ForceSensor, ForceSensorParams, ServoAxis, ServoAxisParams, Surface, SurfaceParams
+from compliant.sim import Result, simulate
+
+DT = 1e-3
+
+
+@pytest.fixture
+def servo() -> ServoAxisParams:
+    """The servo of the paper scenarios: a = 10, b = 25, K_m = 1e4 lb/in."""
+    return ServoAxisParams.from_ab(a=10.0, b=25.0, K_m=1.0e4)
+
+
+@pytest.fixture
+def run_loop(servo):
+    """``run_loop(compensator, k_en=..., duration=..., F_r=... or F_target=...)``, paper servo."""
+
+    def run(compensator, *, k_en, duration, F_r=None, x_r=0.0, c_e=0.0, F_target=None) -> Result:
+        n = int(round(duration / DT)) + 1
+        axis = ServoAxis(servo, Surface(SurfaceParams(k_en=k_en, c_e=c_e)), DT)
+        F = None if F_r is None else np.full(n, F_r)
+        sensor = ForceSensor(ForceSensorParams(), DT)
+        return simulate(compensator, axis, sensor, x_r=np.full(n, x_r), F_r=F, F_target=F_target)
+
+    return run

@@ -1,0 +1,119 @@
+"""Servo axis (1), surface (2) and SPEC section 6, force sensor."""
+
+import numpy as np
+import pytest
+import scipy.integrate
+
+from compliant.models import (
+    ForceSensor,
+    ForceSensorParams,
+    ServoAxis,
+    ServoAxisParams,
+    Surface,
+    SurfaceParams,
+    series_stiffness,
+)
+
+DT = 1e-3
+
+
+def reference_solution(servo, surface, x0, x_c, k_e):
+    """solve_ivp, tight tolerances, one integration per held command."""
+    p = servo
+
+    def rhs(_, y, xc):
+        x, v = y
+        return [v, (-p.B_m * v - p.K_m * (x - xc) - surface.force(x, v, k_e)) / p.J_m]
+
+    y, out = np.array([x0, 0.0]), [np.array([x0, 0.0])]
+    for xc in x_c:
+        sol = scipy.integrate.solve_ivp(rhs, (0.0, DT), y, args=(xc,), rtol=1e-11, atol=1e-13,
+                                        max_step=DT / 20)
+        y = sol.y[:, -1]
+        out.append(y)
+    return np.array(out)
+
+
+def exact_run(axis, x0, x_c, k_e):
+    x, v, out = x0, 0.0, [(x0, 0.0)]
+    for xc in x_c:
+        x, v = axis.advance(x, v, xc, k_e)
+        out.append((x, v))
+    return np.array(out)
+
+
+def test_from_ab_and_derived_gains(servo):
+    assert (servo.a, servo.b) == pytest.approx((10.0, 25.0))
+    assert servo.b_prime(100.0) == pytest.approx((1e4 + 100.0) / servo.J_m)
+    assert servo.forward_gain(100.0) == pytest.approx(100.0 * 1e4 / 1.01e4)
+
+
+def test_free_space_exact_discretisation_matches_ode(servo):
+    surface = Surface(SurfaceParams(x_e=10.0))  # far away: free space
+    x_c = 0.5 * np.sin(np.arange(800) * DT * 9.0) + 0.2
+    ours = exact_run(ServoAxis(servo, surface, DT), 0.0, x_c, 100.0)
+    ref = reference_solution(servo, surface, 0.0, x_c, 100.0)
+    np.testing.assert_allclose(ours, ref, atol=1e-9)
+
+
+def test_contact_with_damper_onset_and_separation_match_ode(servo):
+    surface = Surface(SurfaceParams(x_e=0.0, k_en=100.0, c_e=10.0))
+    t = np.arange(3000) * DT
+    x_c = 0.3 * np.sin(2 * np.pi * 1.5 * t) + 0.05  # in and out of contact, moving both ways
+    axis = ServoAxis(servo, surface, DT)
+    ours = exact_run(axis, -0.05, x_c, 100.0)
+    ref = reference_solution(servo, surface, -0.05, x_c, 100.0)
+    assert axis.events > 4  # contact onset/separation and damper switches were crossed
+    np.testing.assert_allclose(ours[:, 0], ref[:, 0], atol=2e-8)
+    np.testing.assert_allclose(ours[:, 1], ref[:, 1], atol=2e-6)
+
+
+@pytest.mark.parametrize(("k_en", "x_e", "x_r"), [(25.0, 0.0, 0.2), (100.0, -22.125, -21.925), (1e4, 1.0, 1.01)])
+def test_static_force_5(servo, k_en, x_e, x_r):
+    axis = ServoAxis(servo, Surface(SurfaceParams(x_e=x_e, k_en=k_en)), DT)
+    x, v = x_e, 0.0
+    for _ in range(6000):
+        x, v = axis.advance(x, v, x_r, k_en)
+    F = axis.surface.force(x, v, k_en)
+    assert F == pytest.approx(k_en * servo.b * (x_r - x_e) / servo.b_prime(k_en), rel=1e-9)
+
+
+def test_surface_force_regimes_spec_6():
+    s = Surface(SurfaceParams(x_e=-22.125, k_en=100.0, c_e=10.0))
+    assert s.force(-22.2, 1.0, 100.0) == 0.0
+    assert s.force(-22.025, 2.0, 100.0) == pytest.approx(100 * 0.1 + 10 * 2.0)  # moving in
+    assert s.force(-22.025, -2.0, 100.0) == pytest.approx(100 * 0.1)  # moving out
+
+
+def test_stiffness_changes_with_time_and_with_position():
+    s = Surface(SurfaceParams(k_en=100.0, k_sn=1e4, changes=((2.5, 25.0),),
+                              strips=((-5.0, -2.5, 400.0),)))
+    t = np.array([0.0, 2.499, 2.5, 4.0, 4.0])
+    pos = np.array([0.0, 0.0, 0.0, 0.0, -3.0])
+    k = s.stiffness(t, pos)
+    expected = [series_stiffness(v, 1e4) for v in (100.0, 100.0, 25.0, 25.0, 400.0)]
+    np.testing.assert_allclose(k, expected)
+
+
+def test_sensor_is_seeded_biased_and_noisy_as_declared():
+    p = ForceSensorParams(noise_std=0.2, bias=0.5, seed=4)
+    a, b = ForceSensor(p, DT), ForceSensor(p, DT)
+    xa = np.array([a.measure(10.0) for _ in range(40000)])
+    xb = np.array([b.measure(10.0) for _ in range(40000)])
+    np.testing.assert_array_equal(xa, xb)
+    assert xa.mean() == pytest.approx(10.5, abs=0.01)
+    assert xa.std() == pytest.approx(0.2, rel=0.03)
+    other = ForceSensor(ForceSensorParams(noise_std=0.2, seed=5), DT)
+    assert other.measure(10.0) != xa[0] - 0.5
+    a.reset()
+    assert a.measure(10.0) == xa[0]
+
+
+def test_sensor_low_pass_step_response():
+    omega = 50.0
+    s = ForceSensor(ForceSensorParams(omega_c=omega), DT)
+    s.measure(0.0)
+    y = np.array([s.measure(1.0) for _ in range(200)])
+    t = np.arange(1, 201) * DT
+    # the trapezoidal rule sees the step at mid-sample: the response of a step at t = dt/2
+    assert np.max(np.abs(y - (1 - np.exp(-omega * (t - DT / 2))))) < 1e-3

@@ -1,0 +1,123 @@
+"""Every parameter class refuses non-finite values, wrong signs and dt <= 0, naming the field."""
+
+import math
+from dataclasses import fields
+
+import pytest
+
+from compliant.control import (
+    AdaptivePIDParams,
+    AdaptivePIDVelocityParams,
+    AdaptivePIParams,
+    ImpedanceParams,
+    LagFeedforwardParams,
+    LagParams,
+    MRACParams,
+    PIDParams,
+    StabilityBetaParams,
+)
+from compliant.models import ForceSensorParams, ServoAxisParams, SurfaceParams
+
+# class, valid keyword arguments, fields that must be > 0, fields that must be >= 0
+CASES = [
+    (PIDParams, dict(dt=1e-3, k_p=0.004, k_i=0.1, k_d=0.001), {"dt", "omega_f"}, {"k_p", "k_i", "k_d"}),
+    (AdaptivePIParams, dict(dt=1e-3, k_p0=0.004, k_i=0.1, alpha=1e-4), {"dt", "k_i"}, {"k_p0", "alpha"}),
+    (
+        AdaptivePIDParams,
+        dict(dt=1e-3, alpha1=50.0, alpha2=0.1, beta1=0.05, beta2=1e-3, gamma1=0.01, gamma2=1e-4),
+        {"dt", "zeta", "omega", "omega_f"},
+        {"alpha1", "alpha2", "beta1", "beta2", "gamma1", "gamma2"},
+    ),
+    (
+        AdaptivePIDVelocityParams,
+        dict(dt=1e-3, w_p=0.5, w_v=1.0, alpha1=50.0, alpha2=0.1, beta1=0.05, beta2=1e-3,
+             lambda1=100.0, lambda2=1.0, sigma1=0.01),
+        {"dt", "w_p", "w_v"},
+        {"alpha1", "alpha2", "beta1", "beta2", "lambda1", "lambda2", "sigma1", "sigma2", "sigma3"},
+    ),
+    (LagParams, dict(dt=1e-3, k_d=0.05, k_s=1.0), {"dt"}, {"k_d", "k_s"}),
+    (LagFeedforwardParams, dict(dt=1e-3, k_d=0.05, k_s=1.0, alpha=0.002, beta=0.01), {"dt", "k_d"}, {"k_s"}),
+    (ImpedanceParams, dict(dt=1e-3, m=0.01, d=0.5, k=20.0), {"dt", "m"}, {"d", "k"}),
+    (
+        StabilityBetaParams,
+        dict(dt=1e-3, k_d=0.05, k_s=1.0, alpha=0.002, beta0=0.01, gamma=0.012, tau=5.0, F_m=10.0),
+        {"dt", "k_d", "tau"},
+        {"k_s", "gamma"},
+    ),
+    (
+        MRACParams,
+        dict(dt=1e-3, tau_m=0.2, k_m=50.0, k_d=0.05, k_s=1.0, alpha0=1e-5, beta0=1e-5,
+             gamma1=1e-7, lambda1=1e-3),
+        {"dt", "tau_m", "k_m", "k_d", "omega_f"},
+        {"k_s", "gamma1", "gamma2", "lambda1", "lambda2", "sigma1", "sigma2"},
+    ),
+    (ServoAxisParams, dict(J_m=400.0, B_m=4000.0, K_m=1e4), {"J_m", "K_m"}, {"B_m"}),
+    (SurfaceParams, dict(x_e=0.0, k_en=100.0, c_e=10.0), {"k_en", "k_sn"}, {"c_e"}),
+    (ForceSensorParams, dict(noise_std=0.1, bias=0.2, omega_c=100.0), set(), {"noise_std", "omega_c"}),
+]
+
+IDS = [case[0].__name__ for case in CASES]
+
+
+def float_fields(cls):
+    return [f.name for f in fields(cls) if f.type in ("float", float)]
+
+
+@pytest.mark.parametrize(("cls", "valid", "positive", "nonnegative"), CASES, ids=IDS)
+def test_valid_values_construct(cls, valid, positive, nonnegative):
+    cls(**valid)
+
+
+@pytest.mark.parametrize(("cls", "valid", "positive", "nonnegative"), CASES, ids=IDS)
+def test_non_finite_values_are_refused_by_name(cls, valid, positive, nonnegative):
+    for name in float_fields(cls):
+        bad = [math.nan] if name == "k_sn" else [math.nan, math.inf, -math.inf]
+        for value in bad:
+            with pytest.raises(ValueError, match=rf"{cls.__name__}\.{name} must be finite"):
+                cls(**{**valid, name: value})
+
+
+@pytest.mark.parametrize(("cls", "valid", "positive", "nonnegative"), CASES, ids=IDS)
+def test_wrong_signs_are_refused_by_name(cls, valid, positive, nonnegative):
+    for name in positive:
+        for value in (0.0, -1.0):
+            with pytest.raises(ValueError, match=rf"{cls.__name__}\.{name} must be > 0"):
+                cls(**{**valid, name: value})
+    for name in nonnegative:
+        with pytest.raises(ValueError, match=rf"{cls.__name__}\.{name} must be >= 0"):
+            cls(**{**valid, name: -1e-9})
+
+
+@pytest.mark.parametrize(("cls", "valid", "positive", "nonnegative"), CASES, ids=IDS)
+def test_non_numbers_are_refused_by_name(cls, valid, positive, nonnegative):
+    for name in float_fields(cls):
+        with pytest.raises(TypeError, match=rf"{cls.__name__}\.{name} must be a number"):
+            cls(**{**valid, name: "1.0"})
+
+
+def test_every_control_params_class_requires_dt_positive():
+    for cls, valid, positive, _ in CASES:
+        if "dt" in valid:
+            assert "dt" in positive, cls
+
+
+def test_options_that_are_not_numbers():
+    base = CASES[2][1]
+    with pytest.raises(ValueError, match=r"AdaptivePIDParams\.error"):
+        AdaptivePIDParams(**base, error="printed")
+    with pytest.raises(ValueError, match=r"AdaptivePIDParams\.Q"):
+        AdaptivePIDParams(**base, Q=(1.0, -1.0))
+    with pytest.raises(ValueError, match=r"w_p and w_d"):
+        AdaptivePIDParams(**base, w_p=0.1)
+    with pytest.raises(ValueError, match=r"MRACParams\.alpha_form"):
+        MRACParams(**CASES[8][1], alpha_form="sampled")
+    with pytest.raises(ValueError, match=r"LagParams\.k_d and k_s"):
+        LagParams(dt=1e-3, k_d=0.0, k_s=0.0)
+    with pytest.raises(ValueError, match=r"SurfaceParams\.changes\[0\]"):
+        SurfaceParams(changes=((2.5, -1.0),))
+    with pytest.raises(ValueError, match=r"SurfaceParams\.strips\[0\]"):
+        SurfaceParams(strips=((1.0, 0.0, 25.0),))
+    with pytest.raises(ValueError, match=r"ForceSensorParams\.seed"):
+        ForceSensorParams(seed=-1)
+    with pytest.raises(ValueError, match=r"ServoAxisParams\.b"):
+        ServoAxisParams.from_ab(a=10.0, b=0.0, K_m=1e4)
