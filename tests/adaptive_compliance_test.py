@@ -14,8 +14,19 @@ from compliant.control import (
 from compliant.control.adaptive_compliance import TargetModel
 
 DT = 1e-3
-MRAC = dict(dt=DT, tau_m=0.2, k_m=50.0, k_d=0.05, k_s=1.0, alpha0=1e-5, beta0=1e-5,
-            gamma1=1e-7, lambda1=1e-3, sigma1=1e-4, sigma2=1e-4)
+MRAC = dict(
+    dt=DT,
+    tau_m=0.2,
+    k_m=50.0,
+    k_d=0.05,
+    k_s=1.0,
+    alpha0=1e-5,
+    beta0=1e-5,
+    gamma1=1e-7,
+    lambda1=1e-3,
+    sigma1=1e-4,
+    sigma2=1e-4,
+)
 
 
 def test_target_model_matches_the_continuous_step_response_of_63():
@@ -30,7 +41,9 @@ def test_target_model_matches_the_continuous_step_response_of_63():
 def smooth_force(n=3000, dt=DT):
     """A force with a smooth start (F(0) = F'(0) = 0), so every rate estimate agrees there."""
     t = np.arange(n) * dt
-    return 12 * (1 - np.exp(-((t / 0.1) ** 2))) + 1.5 * np.sin(7 * t) * (1 - np.exp(-((t / 0.05) ** 2)))
+    return 12 * (1 - np.exp(-((t / 0.1) ** 2))) + 1.5 * np.sin(7 * t) * (
+        1 - np.exp(-((t / 0.05) ** 2))
+    )
 
 
 def test_mrac_without_adaptation_is_the_lag_plus_feedforward_compensator():
@@ -75,8 +88,9 @@ def test_mrac_adaptation_signs_raise_beta_when_force_exceeds_target():
 
 
 def test_stability_beta_law_and_bound_54():
-    p = StabilityBetaParams(DT, k_d=0.05, k_s=1.0, alpha=0.002, beta0=0.0099, gamma=0.012,
-                            tau=5.0, F_m=10.0)
+    p = StabilityBetaParams(
+        DT, k_d=0.05, k_s=1.0, alpha=0.002, beta0=0.0099, gamma=0.012, tau=5.0, F_m=10.0
+    )
     F = np.linspace(0.0, 60.0, 600001)
     beta = p.beta0 + p.gamma * (1 - np.exp((p.F_m - F) / p.tau))
     c = StabilityBeta(p)
@@ -90,15 +104,26 @@ def test_stability_beta_law_and_bound_54():
 
 
 @pytest.mark.parametrize(
-    ("k_en", "adaptive", "fixed_force"), [(25.0, 5.8, 4.0), (100.0, 10.0, 10.0), (400.0, 12.1, 16.0)]
+    ("k_en", "adaptive", "fixed_force"),
+    [(25.0, 5.8, 4.0), (100.0, 10.0, 10.0), (400.0, 12.1, 16.0)],
 )
 def test_stability_beta_static_force_spec_3_3(run_loop, servo, k_en, adaptive, fixed_force):
     beta0 = 1 / 50.0 - servo.b_prime(100.0) / (servo.b * 100.0)  # (47) for k_e = 100
     args = dict(dt=DT, k_d=0.05, k_s=1.0, alpha=0.002, beta0=beta0)
-    adaptive_run = run_loop(StabilityBeta(StabilityBetaParams(**args, gamma=0.012, tau=5.0, F_m=10.0)),
-                            k_en=k_en, duration=4.0, x_r=0.2, F_target=10.0)
+    adaptive_run = run_loop(
+        StabilityBeta(StabilityBetaParams(**args, gamma=0.012, tau=5.0, F_m=10.0)),
+        k_en=k_en,
+        duration=4.0,
+        x_r=0.2,
+        F_target=10.0,
+    )
     fixed = {k: v for k, v in args.items() if k != "beta0"}
-    fixed_run = run_loop(LagFeedforward(LagFeedforwardParams(**fixed, beta=beta0)),
-                         k_en=k_en, duration=4.0, x_r=0.2, F_target=10.0)
+    fixed_run = run_loop(
+        LagFeedforward(LagFeedforwardParams(**fixed, beta=beta0)),
+        k_en=k_en,
+        duration=4.0,
+        x_r=0.2,
+        F_target=10.0,
+    )
     assert adaptive_run.at("F", 4.0) == pytest.approx(adaptive, abs=0.1)
     assert fixed_run.at("F", 4.0) == pytest.approx(fixed_force, abs=0.1)

@@ -15,13 +15,24 @@ from compliant.control import (
 from compliant.control.adaptive_pid import leaky_integral
 
 DT = 1e-3
-GAINS = dict(alpha1=50.0, alpha2=0.1, beta1=0.05, beta2=1e-3, gamma1=0.01, gamma2=1e-4,
-             k_p0=0.005, k_d0=0.005, g0=0.01)
+GAINS = dict(
+    alpha1=50.0,
+    alpha2=0.1,
+    beta1=0.05,
+    beta2=1e-3,
+    gamma1=0.01,
+    gamma2=1e-4,
+    k_p0=0.005,
+    k_d0=0.005,
+    g0=0.01,
+)
 
 
 @given(
-    zeta=st.floats(0.1, 5.0), omega=st.floats(0.5, 200.0),
-    q1=st.floats(0.01, 100.0), q2=st.floats(0.01, 100.0),
+    zeta=st.floats(0.1, 5.0),
+    omega=st.floats(0.5, 200.0),
+    q1=st.floats(0.01, 100.0),
+    q2=st.floats(0.01, 100.0),
 )
 def test_lyapunov_weights_match_the_closed_form_of_81(zeta, omega, q1, q2):
     # P A_m + A_m^T P = -Q by hand: p2 = q1/(2 w^2), p3 = (q2 + 2 p2)/(4 zeta w)
@@ -46,14 +57,22 @@ def test_plain_form_satisfies_decomposition_19_sample_by_sample():
     for f in F:
         x_f.append(c.step(F_r, f))
         s = c.state
-        for out, v in zip((e, e_f, e_dot, k_p, k_d), (s.e, s.e_f, s.e_dot, s.k_p, s.k_d), strict=True):
+        for out, v in zip(
+            (e, e_f, e_dot, k_p, k_d), (s.e, s.e_f, s.e_dot, s.k_p, s.k_d), strict=True
+        ):
             out.append(v)
     e, e_f, e_dot, k_p, k_d = map(np.array, (e, e_f, e_dot, k_p, k_d))
     w_p, w_d = c.w_p, c.w_d
     int_e = np.concatenate([[0.0], np.cumsum((e[1:] + e[:-1]) / 2 * DT)])
     a1, a2 = p.alpha1, p.alpha2
-    expected = (p.g0 - a1 * w_d * e[0] + a1 * w_d * e_f + (a2 * w_p + k_p) * e
-                + a1 * w_p * int_e + (a2 * w_d + k_d) * e_dot)
+    expected = (
+        p.g0
+        - a1 * w_d * e[0]
+        + a1 * w_d * e_f
+        + (a2 * w_p + k_p) * e
+        + a1 * w_p * int_e
+        + (a2 * w_d + k_d) * e_dot
+    )
     np.testing.assert_allclose(x_f, expected, rtol=1e-10, atol=1e-12)
     assert np.all(np.array([0.0]) == c.state.e_m)  # the plain form has no reference model
 
@@ -67,7 +86,9 @@ def test_model_form_reference_error_is_the_exact_solution_of_17():
         e_m.append(c.state.e_m)
     t = np.arange(len(e_m)) * DT
     e0 = e_m[0]
-    np.testing.assert_allclose(e_m, e0 * (1 + omega * t) * np.exp(-omega * t), rtol=1e-9, atol=1e-12)
+    np.testing.assert_allclose(
+        e_m, e0 * (1 + omega * t) * np.exp(-omega * t), rtol=1e-9, atol=1e-12
+    )
 
 
 def test_derivative_filter_makes_no_kick_on_activation():
@@ -76,8 +97,12 @@ def test_derivative_filter_makes_no_kick_on_activation():
     assert c.state.e_dot == 0.0 and c.state.e_f == 10.0
 
 
-@given(base=st.floats(-10, 10), sigma=st.floats(0, 10), integral=st.floats(-10, 10),
-       previous=st.floats(-10, 10))
+@given(
+    base=st.floats(-10, 10),
+    sigma=st.floats(0, 10),
+    integral=st.floats(-10, 10),
+    previous=st.floats(-10, 10),
+)
 def test_leaky_integral_solves_the_implicit_trapezoidal_step(base, sigma, integral, previous):
     h = DT / 2
     y, new_integral = leaky_integral(base, sigma, h, integral, previous)
@@ -88,8 +113,20 @@ def test_leaky_integral_solves_the_implicit_trapezoidal_step(base, sigma, integr
 @pytest.mark.parametrize("k_en", [10.0, 100.0, 1000.0])
 def test_velocity_form_with_sigma_reaches_the_setpoint(run_loop, k_en):
     p = AdaptivePIDVelocityParams(
-        dt=DT, w_p=0.5, w_v=1.0, alpha1=50.0, alpha2=0.1, beta1=0.05, beta2=1e-3,
-        lambda1=100.0, lambda2=1.0, sigma1=0.01, sigma2=0.01, sigma3=0.01, k_p0=0.005, k_v0=0.5,
+        dt=DT,
+        w_p=0.5,
+        w_v=1.0,
+        alpha1=50.0,
+        alpha2=0.1,
+        beta1=0.05,
+        beta2=1e-3,
+        lambda1=100.0,
+        lambda2=1.0,
+        sigma1=0.01,
+        sigma2=0.01,
+        sigma3=0.01,
+        k_p0=0.005,
+        k_v0=0.5,
     )
     r = run_loop(AdaptivePIDVelocity(p), k_en=k_en, duration=3.0, F_r=10.0)
     assert abs(r.at("F", 3.0) - 10.0) < 0.05
@@ -98,9 +135,14 @@ def test_velocity_form_with_sigma_reaches_the_setpoint(run_loop, k_en):
 
 @pytest.mark.parametrize("k_en", [10.0, 100.0, 1000.0])
 def test_printed_plain_form_stalls_where_the_model_form_converges(run_loop, k_en):
-    plain = run_loop(AdaptivePID(AdaptivePIDParams(dt=DT, error="plain", **GAINS)),
-                     k_en=k_en, duration=3.0, F_r=10.0)
-    model = run_loop(AdaptivePID(AdaptivePIDParams(dt=DT, **GAINS)),
-                     k_en=k_en, duration=3.0, F_r=10.0)
+    plain = run_loop(
+        AdaptivePID(AdaptivePIDParams(dt=DT, error="plain", **GAINS)),
+        k_en=k_en,
+        duration=3.0,
+        F_r=10.0,
+    )
+    model = run_loop(
+        AdaptivePID(AdaptivePIDParams(dt=DT, **GAINS)), k_en=k_en, duration=3.0, F_r=10.0
+    )
     assert plain.at("F", 3.0) < 6.0  # SPEC 2.1: -alpha1 w_d e(0) in g takes seconds to work off
     assert model.at("F", 3.0) > 9.5

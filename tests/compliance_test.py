@@ -40,7 +40,9 @@ def test_lag_feedforward_equals_scipy_bilinear_of_its_transfer_function():
     alpha, beta, k_d, k_s = 0.002, 0.01, 0.05, 1.0
     F = force_signal()
     ours = run(LagFeedforward(LagFeedforwardParams(DT, k_d, k_s, alpha, beta)), F)
-    np.testing.assert_allclose(ours, tustin_response([alpha, beta], [k_d, k_s], F), rtol=0, atol=1e-13)
+    np.testing.assert_allclose(
+        ours, tustin_response([alpha, beta], [k_d, k_s], F), rtol=0, atol=1e-13
+    )
 
 
 def test_lag_feedforward_tracks_the_continuous_system():
@@ -69,7 +71,9 @@ def test_pure_spring_and_damping_control():
     F = force_signal()
     np.testing.assert_allclose(run(Lag(LagParams(DT, 0.0, 4.0)), F), F / 4.0, rtol=1e-15)
     integral = np.concatenate([[0.0], np.cumsum((F[1:] + F[:-1]) / 2 * DT)]) / 0.5
-    np.testing.assert_allclose(run(damping_control(DT, k_d=0.5), F), integral, rtol=1e-12, atol=1e-14)
+    np.testing.assert_allclose(
+        run(damping_control(DT, k_d=0.5), F), integral, rtol=1e-12, atol=1e-14
+    )
 
 
 def test_lag_seeds_at_its_static_value_when_started_in_contact():

@@ -5,7 +5,14 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from compliant.models import ForceSensor, ForceSensorParams, ServoAxis, ServoAxisParams, Surface, SurfaceParams
+from compliant.models import (
+    ForceSensor,
+    ForceSensorParams,
+    ServoAxis,
+    ServoAxisParams,
+    Surface,
+    SurfaceParams,
+)
 from compliant.sim import Result, simulate
 
 DT = 1e-3
@@ -22,7 +29,7 @@ def run_loop(servo):
     """``run_loop(compensator, k_en=..., duration=..., F_r=... or F_target=...)``, paper servo."""
 
     def run(compensator, *, k_en, duration, F_r=None, x_r=0.0, c_e=0.0, F_target=None) -> Result:
-        n = int(round(duration / DT)) + 1
+        n = round(duration / DT) + 1
         axis = ServoAxis(servo, Surface(SurfaceParams(k_en=k_en, c_e=c_e)), DT)
         F = None if F_r is None else np.full(n, F_r)
         sensor = ForceSensor(ForceSensorParams(), DT)

@@ -8,7 +8,6 @@ from compliant.models import (
     ForceSensor,
     ForceSensorParams,
     ServoAxis,
-    ServoAxisParams,
     Surface,
     SurfaceParams,
     series_stiffness,
@@ -27,8 +26,9 @@ def reference_solution(servo, surface, x0, x_c, k_e):
 
     y, out = np.array([x0, 0.0]), [np.array([x0, 0.0])]
     for xc in x_c:
-        sol = scipy.integrate.solve_ivp(rhs, (0.0, DT), y, args=(xc,), rtol=1e-11, atol=1e-13,
-                                        max_step=DT / 20)
+        sol = scipy.integrate.solve_ivp(
+            rhs, (0.0, DT), y, args=(xc,), rtol=1e-11, atol=1e-13, max_step=DT / 20
+        )
         y = sol.y[:, -1]
         out.append(y)
     return np.array(out)
@@ -68,14 +68,16 @@ def test_contact_with_damper_onset_and_separation_match_ode(servo):
     np.testing.assert_allclose(ours[:, 1], ref[:, 1], atol=2e-6)
 
 
-@pytest.mark.parametrize(("k_en", "x_e", "x_r"), [(25.0, 0.0, 0.2), (100.0, -22.125, -21.925), (1e4, 1.0, 1.01)])
+@pytest.mark.parametrize(
+    ("k_en", "x_e", "x_r"), [(25.0, 0.0, 0.2), (100.0, -22.125, -21.925), (1e4, 1.0, 1.01)]
+)
 def test_static_force_5(servo, k_en, x_e, x_r):
     axis = ServoAxis(servo, Surface(SurfaceParams(x_e=x_e, k_en=k_en)), DT)
     x, v = x_e, 0.0
     for _ in range(6000):
         x, v = axis.advance(x, v, x_r, k_en)
     F = axis.surface.force(x, v, k_en)
-    assert F == pytest.approx(k_en * servo.b * (x_r - x_e) / servo.b_prime(k_en), rel=1e-9)
+    assert pytest.approx(k_en * servo.b * (x_r - x_e) / servo.b_prime(k_en), rel=1e-9) == F
 
 
 def test_surface_force_regimes_spec_6():
@@ -86,8 +88,9 @@ def test_surface_force_regimes_spec_6():
 
 
 def test_stiffness_changes_with_time_and_with_position():
-    s = Surface(SurfaceParams(k_en=100.0, k_sn=1e4, changes=((2.5, 25.0),),
-                              strips=((-5.0, -2.5, 400.0),)))
+    s = Surface(
+        SurfaceParams(k_en=100.0, k_sn=1e4, changes=((2.5, 25.0),), strips=((-5.0, -2.5, 400.0),))
+    )
     t = np.array([0.0, 2.499, 2.5, 4.0, 4.0])
     pos = np.array([0.0, 0.0, 0.0, 0.0, -3.0])
     k = s.stiffness(t, pos)

@@ -20,8 +20,18 @@ from compliant.models import ForceSensorParams, ServoAxisParams, SurfaceParams
 
 # class, valid keyword arguments, fields that must be > 0, fields that must be >= 0
 CASES = [
-    (PIDParams, dict(dt=1e-3, k_p=0.004, k_i=0.1, k_d=0.001), {"dt", "omega_f"}, {"k_p", "k_i", "k_d"}),
-    (AdaptivePIParams, dict(dt=1e-3, k_p0=0.004, k_i=0.1, alpha=1e-4), {"dt", "k_i"}, {"k_p0", "alpha"}),
+    (
+        PIDParams,
+        dict(dt=1e-3, k_p=0.004, k_i=0.1, k_d=0.001),
+        {"dt", "omega_f"},
+        {"k_p", "k_i", "k_d"},
+    ),
+    (
+        AdaptivePIParams,
+        dict(dt=1e-3, k_p0=0.004, k_i=0.1, alpha=1e-4),
+        {"dt", "k_i"},
+        {"k_p0", "alpha"},
+    ),
     (
         AdaptivePIDParams,
         dict(dt=1e-3, alpha1=50.0, alpha2=0.1, beta1=0.05, beta2=1e-3, gamma1=0.01, gamma2=1e-4),
@@ -30,13 +40,28 @@ CASES = [
     ),
     (
         AdaptivePIDVelocityParams,
-        dict(dt=1e-3, w_p=0.5, w_v=1.0, alpha1=50.0, alpha2=0.1, beta1=0.05, beta2=1e-3,
-             lambda1=100.0, lambda2=1.0, sigma1=0.01),
+        dict(
+            dt=1e-3,
+            w_p=0.5,
+            w_v=1.0,
+            alpha1=50.0,
+            alpha2=0.1,
+            beta1=0.05,
+            beta2=1e-3,
+            lambda1=100.0,
+            lambda2=1.0,
+            sigma1=0.01,
+        ),
         {"dt", "w_p", "w_v"},
         {"alpha1", "alpha2", "beta1", "beta2", "lambda1", "lambda2", "sigma1", "sigma2", "sigma3"},
     ),
     (LagParams, dict(dt=1e-3, k_d=0.05, k_s=1.0), {"dt"}, {"k_d", "k_s"}),
-    (LagFeedforwardParams, dict(dt=1e-3, k_d=0.05, k_s=1.0, alpha=0.002, beta=0.01), {"dt", "k_d"}, {"k_s"}),
+    (
+        LagFeedforwardParams,
+        dict(dt=1e-3, k_d=0.05, k_s=1.0, alpha=0.002, beta=0.01),
+        {"dt", "k_d"},
+        {"k_s"},
+    ),
     (ImpedanceParams, dict(dt=1e-3, m=0.01, d=0.5, k=20.0), {"dt", "m"}, {"d", "k"}),
     (
         StabilityBetaParams,
@@ -46,14 +71,28 @@ CASES = [
     ),
     (
         MRACParams,
-        dict(dt=1e-3, tau_m=0.2, k_m=50.0, k_d=0.05, k_s=1.0, alpha0=1e-5, beta0=1e-5,
-             gamma1=1e-7, lambda1=1e-3),
+        dict(
+            dt=1e-3,
+            tau_m=0.2,
+            k_m=50.0,
+            k_d=0.05,
+            k_s=1.0,
+            alpha0=1e-5,
+            beta0=1e-5,
+            gamma1=1e-7,
+            lambda1=1e-3,
+        ),
         {"dt", "tau_m", "k_m", "k_d", "omega_f"},
         {"k_s", "gamma1", "gamma2", "lambda1", "lambda2", "sigma1", "sigma2"},
     ),
     (ServoAxisParams, dict(J_m=400.0, B_m=4000.0, K_m=1e4), {"J_m", "K_m"}, {"B_m"}),
     (SurfaceParams, dict(x_e=0.0, k_en=100.0, c_e=10.0), {"k_en", "k_sn"}, {"c_e"}),
-    (ForceSensorParams, dict(noise_std=0.1, bias=0.2, omega_c=100.0), set(), {"noise_std", "omega_c"}),
+    (
+        ForceSensorParams,
+        dict(noise_std=0.1, bias=0.2, omega_c=100.0),
+        set(),
+        {"noise_std", "omega_c"},
+    ),
 ]
 
 IDS = [case[0].__name__ for case in CASES]

@@ -26,7 +26,11 @@ def test_servo_matches_the_open_loop_identification_of_6_1():
     assert axis.a == 10.0
     assert axis.forward_gain(100.0) == pytest.approx(100.0, rel=0.015)  # "forward path gain 100"
     # (29) with the paper's gains: 0.10 < a (k_p0 + b'/(b k_e)) = 0.14
-    assert 0.10 < axis.a * (0.004 + axis.b_prime(100.0) / (axis.b * 100.0)) == pytest.approx(0.141, abs=1e-3)
+    assert (
+        0.10
+        < axis.a * (0.004 + axis.b_prime(100.0) / (axis.b * 100.0))
+        == pytest.approx(0.141, abs=1e-3)
+    )
 
 
 def test_paper_6_2_beta_force_and_alpha(paper_6_2):

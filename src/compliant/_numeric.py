@@ -118,4 +118,3 @@ def static_gain(k_s: Any) -> Any:
     """``1/k_s``, or 0 where ``k_s = 0`` (an integrator has no static gain to seed)."""
     k_s = np.asarray(k_s, dtype=float)
     return as_number(np.where(k_s > 0, 1.0 / np.where(k_s > 0, k_s, 1.0), 0.0))
-

@@ -15,7 +15,7 @@ from typing import Any
 import click
 
 from .scenarios import ScenarioError, builtin_names, load, run_cases
-from .sim import SimulationDiverged
+from .sim import SimulationDivergedError
 
 __all__ = ["main"]
 
@@ -30,7 +30,7 @@ def _user_errors(func: Callable[..., Any]) -> Callable[..., Any]:
         except (ScenarioError, ValueError, OSError) as exc:
             click.echo(f"error: {exc}", err=True)
             sys.exit(2)
-        except SimulationDiverged as exc:
+        except SimulationDivergedError as exc:
             click.echo(f"error: {exc}", err=True)
             sys.exit(1)
 
@@ -59,8 +59,13 @@ def list_scenarios() -> None:
 @cli.command("run")
 @click.argument("scenario")
 @click.option("--out", "out", required=True, type=click.Path(path_type=Path), help="Output folder.")
-@click.option("--set", "overrides", multiple=True, metavar="KEY=VALUE",
-              help="Override a scenario field (dotted key), e.g. controller.k_i=0.2.")
+@click.option(
+    "--set",
+    "overrides",
+    multiple=True,
+    metavar="KEY=VALUE",
+    help="Override a scenario field (dotted key), e.g. controller.k_i=0.2.",
+)
 @click.option("--plot/--no-plot", default=True, help="Write figure.png (default: yes).")
 @_user_errors
 def run_command(scenario: str, out: Path, overrides: tuple[str, ...], plot: bool) -> None:
@@ -76,21 +81,30 @@ def run_command(scenario: str, out: Path, overrides: tuple[str, ...], plot: bool
     if key is None:
         summary: dict[str, Any] = cases[0].result.summary()
     else:
-        summary = {"scenario": loaded.name, "sweep": key,
-                   "cases": [{key: c.value, **c.result.summary()} for c in cases]}
+        summary = {
+            "scenario": loaded.name,
+            "sweep": key,
+            "cases": [{key: c.value, **c.result.summary()} for c in cases],
+        }
     write_json(folder / "summary.json", summary)
     if plot:
         for case in cases:
             suffix = "" if key is None else f"-{key.split('.')[-1]}={case.value:g}"
             title = f"{loaded.name}{suffix}: {loaded.description}"
-            write_atomic(folder / f"figure{suffix}.png",
-                         lambda tmp, r=case.result, t=title: plot_run(r, tmp, title=t))
+            draw = functools.partial(plot_run, case.result, title=title)
+            write_atomic(folder / f"figure{suffix}.png", draw)
     click.echo(f"wrote {folder}/timeseries.csv and summary.json")
 
 
 @cli.command("reproduce")
-@click.option("--out", "out", default="out/reproduce", show_default=True,
-              type=click.Path(path_type=Path), help="Output folder.")
+@click.option(
+    "--out",
+    "out",
+    default="out/reproduce",
+    show_default=True,
+    type=click.Path(path_type=Path),
+    help="Output folder.",
+)
 @_user_errors
 def reproduce_command(out: Path) -> None:
     """Run the paper's Section 6 study and write Figures 16-17 and the claim table."""

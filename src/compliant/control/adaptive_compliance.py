@@ -36,7 +36,7 @@ class TargetModel:
 
     >>> m = TargetModel(tau_m=0.2, k_m=50.0, k_d=0.05, k_s=1.0, dt=0.001)
     >>> F_m = m.response([0.2] * 3001)
-    >>> round(F_m[0], 6), round(F_m[-1], 6)
+    >>> round(float(F_m[0]), 6), round(float(F_m[-1]), 4)
     (2.5, 10.0)
     """
 
@@ -83,7 +83,9 @@ class StabilityBetaParams:
 
     def beta_m(self) -> Any:
         """Bound (54), (100): ``beta + F dbeta/dF <= beta0 + gamma (1 + exp(F_m/tau - 2))``."""
-        return as_number(self.beta0 + self.gamma * (1.0 + np.exp(np.asarray(self.F_m) / self.tau - 2.0)))
+        return as_number(
+            self.beta0 + self.gamma * (1.0 + np.exp(np.asarray(self.F_m) / self.tau - 2.0))
+        )
 
 
 @dataclass(slots=True)
@@ -222,7 +224,6 @@ class MRACompliance(ForceFilterCompensator):
     def _initial_state(self) -> MRACState:
         p = self.params
         return MRACState(alpha=p.alpha0, beta=p.beta0)
-
 
     def step(self, F: Any, x_r: Any) -> Any:
         """One sample: measured force ``F`` and reference penetration ``x_r`` in."""

@@ -24,7 +24,9 @@ __all__ = [
 ]
 
 
-def lyapunov_weights(zeta: float, omega: float, Q: tuple[float, float] = (1.0, 1.0)) -> tuple[float, float]:
+def lyapunov_weights(
+    zeta: float, omega: float, Q: tuple[float, float] = (1.0, 1.0)
+) -> tuple[float, float]:
     """Weights ``(w_p, w_d) = (p2, p3)`` of the reference model's Lyapunov matrix (81).
 
     ``P A_m + A_m^T P = -Q`` with ``A_m = [[0, 1], [-omega^2, -2 zeta omega]]`` (17) and
@@ -41,7 +43,9 @@ def lyapunov_weights(zeta: float, omega: float, Q: tuple[float, float] = (1.0, 1
     return float(P[0, 1]), float(P[1, 1])
 
 
-def leaky_integral(base: Any, sigma: Any, h: float, integral: Any, previous: Any) -> tuple[Any, Any]:
+def leaky_integral(
+    base: Any, sigma: Any, h: float, integral: Any, previous: Any
+) -> tuple[Any, Any]:
     """Solve ``y = base - sigma ∫y dt`` for this sample with trapezoidal ``∫``.
 
     ``∫y dt = integral + h (y + previous)`` with ``h = dt/2`` (``h = 0`` on the first
@@ -92,7 +96,9 @@ class AdaptivePIDParams:
             nonnegative=("alpha1", "alpha2", "beta1", "beta2", "gamma1", "gamma2"),
         )
         if self.error not in ("model", "plain"):
-            raise ValueError(f"AdaptivePIDParams.error must be 'model' or 'plain', got {self.error!r}")
+            raise ValueError(
+                f"AdaptivePIDParams.error must be 'model' or 'plain', got {self.error!r}"
+            )
         if len(self.Q) != 2 or not all(np.isfinite(q) and q > 0 for q in self.Q):
             raise ValueError(f"AdaptivePIDParams.Q must be two finite numbers > 0, got {self.Q!r}")
         if (self.w_p is None) != (self.w_d is None):
@@ -155,7 +161,7 @@ class AdaptivePID(Compensator):
         self._c, self._gf = lowpass_coefficients(params.omega_f, params.dt)
         model = params.error == "model"
         self._model = 1.0 if model else 0.0
-        A_m = np.array([[0.0, 1.0], [-params.omega**2, -2.0 * params.zeta * params.omega]])
+        A_m = np.array([[0.0, 1.0], [-(params.omega**2), -2.0 * params.zeta * params.omega]])
         Phi = scipy.linalg.expm(A_m * params.dt) * self._model
         self._Phi = tuple(float(v) for v in Phi.ravel())
 
@@ -221,8 +227,15 @@ class AdaptivePIDVelocityParams:
             self,
             positive=("dt", "w_p", "w_v"),
             nonnegative=(
-                "alpha1", "alpha2", "beta1", "beta2", "lambda1", "lambda2",
-                "sigma1", "sigma2", "sigma3",
+                "alpha1",
+                "alpha2",
+                "beta1",
+                "beta2",
+                "lambda1",
+                "lambda2",
+                "sigma1",
+                "sigma2",
+                "sigma3",
             ),
         )
 

@@ -15,6 +15,7 @@ Two modes (SPEC sections 2 and 3):
 from __future__ import annotations
 
 import copy
+from collections.abc import Callable
 from typing import Any, ClassVar
 
 __all__ = ["Compensator"]
@@ -31,6 +32,8 @@ class Compensator:
     mode: ClassVar[str]
     inputs: ClassVar[tuple[str, ...]]
     signal_names: ClassVar[tuple[str, ...]]
+    #: ``step(*inputs) -> x_f``: one sample, arguments named by ``inputs``.
+    step: Callable[..., Any]
 
     def __init__(self, params: Any) -> None:
         self.params = params

@@ -134,7 +134,9 @@ class LagFeedforwardParams:
         check_params(self, positive=("dt", "k_d"), nonnegative=("k_s",))
 
     @classmethod
-    def from_feedforward(cls, dt: float, k_d: float, k_s: float, k_f: float, k: float) -> LagFeedforwardParams:
+    def from_feedforward(
+        cls, dt: float, k_d: float, k_s: float, k_f: float, k: float
+    ) -> LagFeedforwardParams:
         """From the feedforward gain ``k_f`` and lag gain ``k`` of (35)."""
         return cls(dt=dt, k_d=k_d, k_s=k_s, alpha=k_f * k_d, beta=k_f * k_s + k)
 

@@ -45,7 +45,9 @@ class ServoAxisParams:
         """
         for name, value in (("a", a), ("b", b), ("K_m", K_m)):
             if not (isinstance(value, int | float) and np.isfinite(value) and value > 0):
-                raise ValueError(f"ServoAxisParams.{name} must be a finite number > 0, got {value!r}")
+                raise ValueError(
+                    f"ServoAxisParams.{name} must be a finite number > 0, got {value!r}"
+                )
         J_m = K_m / b
         return cls(J_m=J_m, B_m=a * J_m, K_m=K_m)
 
@@ -72,7 +74,8 @@ class ServoAxis:
     """The axis coupled to a :class:`Surface`, advanced one control period at a time.
 
     >>> from compliant.models import Surface, SurfaceParams
-    >>> axis = ServoAxis(ServoAxisParams.from_ab(10.0, 100.0, 1e4), Surface(SurfaceParams()), dt=0.001)
+    >>> servo = ServoAxisParams.from_ab(10.0, 100.0, 1e4)
+    >>> axis = ServoAxis(servo, Surface(SurfaceParams()), dt=0.001)
     >>> x, v = 0.0, 0.0
     >>> for _ in range(5000):
     ...     x, v = axis.advance(x, v, 0.2, 100.0)
@@ -102,7 +105,9 @@ class ServoAxis:
             M[1, 1] = -(p.B_m + c) / p.J_m
             M[1, 2] = 1.0
             E = scipy.linalg.expm(M * self.dt)
-            self._cache[key] = tuple(float(E[i, j]) for i, j in ((0, 0), (0, 1), (1, 0), (1, 1), (0, 2), (1, 2)))
+            self._cache[key] = tuple(
+                float(E[i, j]) for i, j in ((0, 0), (0, 1), (1, 0), (1, 1), (0, 2), (1, 2))
+            )
         return self._cache[key]
 
     def acceleration(self, x: float, v: float, x_c: float, k_e: float) -> float:

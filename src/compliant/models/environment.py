@@ -24,7 +24,9 @@ def series_stiffness(k_en: Any, k_sn: Any) -> Any:
     >>> series_stiffness(100.0, float("inf")), series_stiffness(100.0, 100.0)
     (100.0, 50.0)
     """
-    return as_number(1.0 / (1.0 / np.asarray(k_en, dtype=float) + 1.0 / np.asarray(k_sn, dtype=float)))
+    return as_number(
+        1.0 / (1.0 / np.asarray(k_en, dtype=float) + 1.0 / np.asarray(k_sn, dtype=float))
+    )
 
 
 @dataclass(frozen=True, slots=True)
@@ -53,7 +55,9 @@ class SurfaceParams:
         check_params(self, positive=("k_en", "k_sn"), nonnegative=("c_e",), allow_inf=("k_sn",))
         for i, change in enumerate(self.changes):
             if len(change) != 2 or not all(np.isfinite(change)) or change[1] <= 0:
-                raise ValueError(f"SurfaceParams.changes[{i}] must be (t, k_en > 0), got {change!r}")
+                raise ValueError(
+                    f"SurfaceParams.changes[{i}] must be (t, k_en > 0), got {change!r}"
+                )
         for i, strip in enumerate(self.strips):
             if len(strip) != 3 or np.isnan(strip).any() or not strip[0] < strip[1] or strip[2] <= 0:
                 raise ValueError(
@@ -68,7 +72,7 @@ class Surface:
         self.params = params
 
     def stiffness(self, t: Any, s: Any = 0.0) -> np.ndarray:
-        """Effective stiffness ``k_e`` (with the sensor in series) at times ``t``, positions ``s``."""
+        """Effective stiffness ``k_e`` (sensor in series) at times ``t`` and positions ``s``."""
         p = self.params
         t = np.asarray(t, dtype=float)
         k_en = np.full(np.broadcast(t, np.asarray(s)).shape, p.k_en)

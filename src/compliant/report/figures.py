@@ -9,11 +9,11 @@ from typing import Any
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
 
-from ..sim import Result  # noqa: E402
-from ..sim.result import GAIN_SIGNALS  # noqa: E402
+from ..sim import Result
+from ..sim.result import GAIN_SIGNALS
 
 __all__ = [
     "plot_adaptive_pid",
@@ -120,14 +120,25 @@ def plot_run(result: Result, path: str | Path, *, title: str) -> Path:
     return _save(fig, path)
 
 
-def plot_adaptive_pid(cases: Sequence[tuple[float, Result]], path: str | Path, *, title: str) -> Path:
+def plot_adaptive_pid(
+    cases: Sequence[tuple[float, Result]], path: str | Path, *, title: str
+) -> Path:
     """Force error ``e`` against the reference-model error ``e_m`` (17), one colour per ``k_e``."""
     fig, (ax, ax_d) = plt.subplots(2, 1, figsize=(7.0, 5.4), sharex=True)
-    for (k_e, result), colour in zip(cases, plt.cm.viridis(np.linspace(0.0, 0.85, len(cases))), strict=True):
+    for (k_e, result), colour in zip(
+        cases, plt.cm.viridis(np.linspace(0.0, 0.85, len(cases))), strict=True
+    ):
         rms = float(np.sqrt(np.mean((result["e"] - result["e_m"]) ** 2)))
         ax.plot(result.t, result["e"], color=colour, label=f"$e$, $k_e$ = {k_e:g} lb/in")
-        ax_d.plot(result.t, result["e"] - result["e_m"], color=colour, label=f"$k_e$ = {k_e:g}: RMS {rms:.3f} lb")
-    ax.plot(cases[0][1].t, cases[0][1]["e_m"], "k--", linewidth=1.0, label="$e_m$ (reference model)")
+        ax_d.plot(
+            result.t,
+            result["e"] - result["e_m"],
+            color=colour,
+            label=f"$k_e$ = {k_e:g}: RMS {rms:.3f} lb",
+        )
+    ax.plot(
+        cases[0][1].t, cases[0][1]["e_m"], "k--", linewidth=1.0, label="$e_m$ (reference model)"
+    )
     ax.set_ylabel("force error (lb)")
     ax.set_title(title, fontsize=10)
     ax.legend(fontsize=8)

@@ -34,31 +34,68 @@ def reproduce(out: str | Path) -> dict[str, Any]:
         key = scenario.sweep[0] if scenario.sweep else None
         write_cases(prepare_out(out / scenario.name), cases, key)
     k_p0 = s61.controller["k_p0"]
-    _figure(out, "fig16a.png", plot_force, r61,
-            title="Figure 16a: contact force, adaptive PI admittance (71), one-axis model",
-            target_label="$F_r$ (setpoint)")
-    _figure(out, "fig16b.png", plot_gains, r61, names=["k_p"],
-            title="Figure 16b: adaptive proportional gain $k_p = k_{p0} + \\alpha e^2$ (27)",
-            expected={"k_p": [(0.0, float(r61.t[-1]), k_p0, "$k_{p0}$")]})
-    _figure(out, "fig17a.png", plot_force, r62,
-            title="Figure 17a: contact force, MRAC adaptive compliance (67)-(70), one-axis model",
-            target_label="$F_m$ (target model (72))")
+    _figure(
+        out,
+        "fig16a.png",
+        plot_force,
+        r61,
+        title="Figure 16a: contact force, adaptive PI admittance (71), one-axis model",
+        target_label="$F_r$ (setpoint)",
+    )
+    _figure(
+        out,
+        "fig16b.png",
+        plot_gains,
+        r61,
+        names=["k_p"],
+        title="Figure 16b: adaptive proportional gain $k_p = k_{p0} + \\alpha e^2$ (27)",
+        expected={"k_p": [(0.0, float(r61.t[-1]), k_p0, "$k_{p0}$")]},
+    )
+    _figure(
+        out,
+        "fig17a.png",
+        plot_force,
+        r62,
+        title="Figure 17a: contact force, MRAC adaptive compliance (67)-(70), one-axis model",
+        target_label="$F_m$ (target model (72))",
+    )
     params = build_compensator(s62).params
     k_e = r62["k_e"]
     t_change = float(r62.t[np.flatnonzero(np.diff(k_e))[0] + 1]) if np.any(np.diff(k_e)) else 0.0
     expected = [
-        (0.0, t_change, beta_star(s62.axis, params.k_m, float(k_e[0]), params.k_s),
-         f"(47) for $k_e$ = {k_e[0]:g}"),
-        (t_change, float(r62.t[-1]), beta_star(s62.axis, params.k_m, float(k_e[-1]), params.k_s),
-         f"(47) for $k_e$ = {k_e[-1]:g}"),
+        (
+            0.0,
+            t_change,
+            beta_star(s62.axis, params.k_m, float(k_e[0]), params.k_s),
+            f"(47) for $k_e$ = {k_e[0]:g}",
+        ),
+        (
+            t_change,
+            float(r62.t[-1]),
+            beta_star(s62.axis, params.k_m, float(k_e[-1]), params.k_s),
+            f"(47) for $k_e$ = {k_e[-1]:g}",
+        ),
     ]
-    _figure(out, "fig17b.png", plot_gains, r62, names=["beta", "alpha"],
-            title="Figure 17b: adaptive gains of the compliance compensator",
-            expected={"beta": expected})
+    _figure(
+        out,
+        "fig17b.png",
+        plot_gains,
+        r62,
+        names=["beta", "alpha"],
+        title="Figure 17b: adaptive gains of the compliance compensator",
+        expected={"beta": expected},
+    )
     pid = [(float(c.value), c.result) for c in pid_cases]
-    _figure(out, "adaptive-pid.png", plot_adaptive_pid, pid,
-            title="Adaptive PID (15)-(18): force error against the reference model (17)")
-    claims: list[Claim] = claims_6_1(r61, k_p0, t_change) + claims_6_2(r62, s62.axis, params, t_change)
+    _figure(
+        out,
+        "adaptive-pid.png",
+        plot_adaptive_pid,
+        pid,
+        title="Adaptive PID (15)-(18): force error against the reference model (17)",
+    )
+    claims: list[Claim] = claims_6_1(r61, k_p0, t_change) + claims_6_2(
+        r62, s62.axis, params, t_change
+    )
     rms = {f"{k:g}": float(np.sqrt(np.mean((r["e"] - r["e_m"]) ** 2))) for k, r in pid}
     report = {"claims": [c.as_dict() for c in claims], "adaptive_pid_rms_e_minus_e_m": rms}
     write_json(out / "claims.json", report)

@@ -116,11 +116,20 @@ class Scenario:
     @property
     def samples(self) -> int:
         """Number of control samples, ``t = 0, dt, ..., duration``."""
-        return int(round(self.duration / self.dt)) + 1
+        return round(self.duration / self.dt) + 1
 
 
 _TOP_KEYS = {"name", "description", "units", "duration", "dt"}
-_SECTIONS = {"axis", "environment", "sensor", "reference", "setpoint", "target", "controller", "sweep"}
+_SECTIONS = {
+    "axis",
+    "environment",
+    "sensor",
+    "reference",
+    "setpoint",
+    "target",
+    "controller",
+    "sweep",
+}
 
 
 def builtin_names() -> list[str]:
@@ -131,13 +140,17 @@ def builtin_names() -> list[str]:
 
 def _read(name_or_path: str) -> dict[str, Any]:
     if name_or_path in builtin_names():
-        text = (resources.files("compliant.scenarios") / "data" / f"{name_or_path}.toml").read_text()
+        text = (
+            resources.files("compliant.scenarios") / "data" / f"{name_or_path}.toml"
+        ).read_text()
         where = f"built-in scenario {name_or_path!r}"
     else:
         path = Path(name_or_path)
         if not path.is_file():
             known = ", ".join(builtin_names())
-            raise ScenarioError(f"unknown scenario {name_or_path!r}: not a built-in ({known}) nor a file")
+            raise ScenarioError(
+                f"unknown scenario {name_or_path!r}: not a built-in ({known}) nor a file"
+            )
         text, where = path.read_text(), str(path)
     try:
         return tomllib.loads(text)
@@ -193,7 +206,9 @@ def _coerce(value: Any, hint: Any, key: str) -> Any:
             return tuple(_coerce(v, args[0], f"{key}[{i}]") for i, v in enumerate(value))
         if len(value) != len(args):
             raise ScenarioError(f"{key}: expected {len(args)} values, got {value!r}")
-        return tuple(_coerce(v, a, f"{key}[{i}]") for i, (v, a) in enumerate(zip(value, args, strict=True)))
+        return tuple(
+            _coerce(v, a, f"{key}[{i}]") for i, (v, a) in enumerate(zip(value, args, strict=True))
+        )
     if hint is float:
         if isinstance(value, bool) or not isinstance(value, int | float):
             raise ScenarioError(f"{key}: expected a number, got {value!r}")
@@ -209,7 +224,9 @@ def _coerce(value: Any, hint: Any, key: str) -> Any:
     raise ScenarioError(f"{key}: unsupported field type {hint!r}")  # pragma: no cover
 
 
-def build_dataclass(cls: type, table: Any, section: str, *, fixed: dict[str, Any] | None = None) -> Any:
+def build_dataclass(
+    cls: type, table: Any, section: str, *, fixed: dict[str, Any] | None = None
+) -> Any:
     """``cls(**table)`` with keys checked, values coerced and refusals named by key."""
     if not isinstance(table, dict):
         raise ScenarioError(f"{section}: expected a table, got {table!r}")
@@ -268,19 +285,25 @@ def _validate(data: dict[str, Any], where: str) -> Scenario:
     entry = COMPENSATORS[kind]
     build_dataclass(entry.params, {**controller, "dt": dt}, "controller", fixed=entry.fixed)
     mode = entry.compensator.mode
-    setpoint = build_dataclass(Setpoint, data["setpoint"], "setpoint") if "setpoint" in data else None
+    setpoint = (
+        build_dataclass(Setpoint, data["setpoint"], "setpoint") if "setpoint" in data else None
+    )
     target = build_dataclass(Target, data["target"], "target") if "target" in data else None
     if mode == "admittance" and setpoint is None:
         raise ScenarioError(f"controller.type {kind!r} is explicit force control: add a [setpoint]")
     if mode == "compliance" and setpoint is not None:
-        raise ScenarioError(f"controller.type {kind!r} is compliance control: it takes no [setpoint]")
+        raise ScenarioError(
+            f"controller.type {kind!r} is compliance control: it takes no [setpoint]"
+        )
     if mode == "compliance" and target is None and "F_m" not in entry.compensator.signal_names:
         raise ScenarioError(f"controller.type {kind!r} needs a [target] to judge the force against")
     sweep = None
     if "sweep" in data:
         table = data["sweep"]
         if not isinstance(table, dict) or len(table) != 1:
-            raise ScenarioError("sweep: expected a table with exactly one dotted key and a list of values")
+            raise ScenarioError(
+                "sweep: expected a table with exactly one dotted key and a list of values"
+            )
         ((key, values),) = table.items()
         if not isinstance(values, list) or not values:
             raise ScenarioError(f"sweep.{key}: expected a non-empty array of values")

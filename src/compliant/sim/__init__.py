@@ -1,6 +1,6 @@
 """The simulation loop and its recorded results."""
 
-from .loop import SimulationDiverged, simulate
+from .loop import SimulationDivergedError, simulate
 from .result import Result
 
-__all__ = ["Result", "SimulationDiverged", "simulate"]
+__all__ = ["Result", "SimulationDivergedError", "simulate"]

@@ -17,11 +17,12 @@ from ..control.base import Compensator
 from ..models import ForceSensor, ServoAxis
 from .result import Result
 
-__all__ = ["SimulationDiverged", "simulate"]
+__all__ = ["SimulationDivergedError", "simulate"]
 
 
-class SimulationDiverged(RuntimeError):
+class SimulationDivergedError(RuntimeError):
     """The simulated loop produced a non-finite signal (an unstable loop, say)."""
+
 
 _SIGNATURES = {
     ("F_r", "F"): 0,
@@ -57,10 +58,14 @@ def simulate(
     """
     dt = axis.dt
     if not np.isclose(compensator.params.dt, dt, rtol=1e-12, atol=0.0):
-        raise ValueError(f"compensator dt {compensator.params.dt} differs from the loop period {dt}")
+        raise ValueError(
+            f"compensator dt {compensator.params.dt} differs from the loop period {dt}"
+        )
     signature = _SIGNATURES.get(compensator.inputs)
     if signature is None:
-        raise TypeError(f"{type(compensator).__name__} takes unsupported inputs {compensator.inputs}")
+        raise TypeError(
+            f"{type(compensator).__name__} takes unsupported inputs {compensator.inputs}"
+        )
     admittance = compensator.mode == "admittance"
     if admittance and F_r is None:
         raise ValueError(f"{type(compensator).__name__} is an admittance compensator: give F_r")
@@ -101,10 +106,12 @@ def simulate(
             logged.append(signals(compensator.state))
             x, v = advance(x, v, x_c, kek)
     except NonFiniteInputError as exc:
-        raise SimulationDiverged(f"the loop diverged at t = {k * dt:.4f} s ({exc})") from None
+        raise SimulationDivergedError(f"the loop diverged at t = {k * dt:.4f} s ({exc})") from None
     data = np.array(rows).reshape(n, 6)
     columns = {"t": t, "x": data[:, 0], "v": data[:, 1], "x_r": np.asarray(x_r, dtype=float)}
-    columns.update(x_c=data[:, 2], x_f=data[:, 3], k_e=np.asarray(k_e), F=data[:, 4], F_meas=data[:, 5])
+    columns.update(
+        x_c=data[:, 2], x_f=data[:, 3], k_e=np.asarray(k_e), F=data[:, 4], F_meas=data[:, 5]
+    )
     sig = np.array(logged, dtype=float).reshape(n, -1)
     named = dict(zip(compensator.signal_names, sig.T, strict=True))
     if admittance:

@@ -1,0 +1,124 @@
+"""The command line: files written, exit status 2 with one line for user mistakes."""
+
+import csv
+import json
+import subprocess
+import sys
+
+import pytest
+from click.testing import CliRunner
+
+from compliant.cli import cli
+
+
+def invoke(*args):
+    return CliRunner().invoke(cli, list(args))
+
+
+def test_list_shows_the_builtins():
+    result = invoke("list")
+    assert result.exit_code == 0
+    for name in ("paper-6.1", "paper-6.2", "adaptive-pid"):
+        assert name in result.output
+
+
+def test_run_writes_timeseries_summary_and_figure(tmp_path):
+    out = tmp_path / "run"
+    result = invoke("run", "paper-6.2", "--out", str(out), "--set", "duration=1.0")
+    assert result.exit_code == 0, result.output
+    with open(out / "timeseries.csv") as f:
+        rows = list(csv.DictReader(f))
+    assert {"t", "F", "F_target", "alpha", "beta"} <= set(rows[0])
+    assert len(rows) == 1001 and float(rows[-1]["t"]) == pytest.approx(1.0)
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["scenario"] == "paper-6.2" and summary["samples"] == 1001
+    assert summary["F_final"] == pytest.approx(float(rows[-1]["F"]))
+    assert (out / "figure.png").stat().st_size > 10_000
+
+
+def test_run_admittance_records_k_p(tmp_path):
+    result = invoke(
+        "run", "paper-6.1", "--out", str(tmp_path), "--no-plot", "--set", "duration=0.5"
+    )
+    assert result.exit_code == 0, result.output
+    header = (tmp_path / "timeseries.csv").read_text().splitlines()[0].split(",")
+    assert {"t", "F", "F_target", "F_r", "k_p"} <= set(header)
+    assert not (tmp_path / "figure.png").exists()
+
+
+def test_run_a_sweep_writes_long_form(tmp_path):
+    result = invoke(
+        "run", "adaptive-pid", "--out", str(tmp_path), "--no-plot", "--set", "duration=0.2"
+    )
+    assert result.exit_code == 0, result.output
+    with open(tmp_path / "timeseries.csv") as f:
+        rows = list(csv.DictReader(f))
+    assert next(iter(rows[0])) == "environment.k_en"
+    assert {r["environment.k_en"] for r in rows} == {"10.0", "100.0", "1000.0"}
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert [c["environment.k_en"] for c in summary["cases"]] == [10.0, 100.0, 1000.0]
+
+
+def test_run_a_scenario_file(tmp_path):
+    text = tmp_path / "s.toml"
+    text.write_text(
+        "duration = 0.3\ndt = 0.001\n[axis]\na = 10.0\nb = 25.0\nK_m = 1e4\n"
+        "[environment]\nk_en = 100.0\n[reference]\nx_r = 0.2\n"
+        "[target]\ntau_m = 0.2\nk_m = 50.0\n"
+        '[controller]\ntype = "lag"\nk_d = 0.05\nk_s = 1.0\n'
+    )
+    result = invoke("run", str(text), "--out", str(tmp_path / "o"), "--no-plot")
+    assert result.exit_code == 0, result.output
+    assert (tmp_path / "o" / "timeseries.csv").exists()
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["run", "no-such"], "unknown scenario 'no-such'"),
+        (["run", "paper-6.1", "--set", "controller.k_i"], "malformed --set"),
+        (["run", "paper-6.1", "--set", "controller.k_z=1"], "controller.k_z: unknown key"),
+        (["run", "paper-6.1", "--set", "controller.k_i='x'"], "controller.k_i: expected a number"),
+    ],
+)
+def test_user_errors_exit_2_with_one_line(tmp_path, args, message):
+    proc = subprocess.run(
+        [sys.executable, "-m", "compliant.cli", *args, "--out", str(tmp_path / "o")],
+        capture_output=True,
+        text=True,
+        check=False,
+    )
+    assert proc.returncode == 2
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and message in lines[0] and "Traceback" not in proc.stderr
+    assert not (tmp_path / "o").exists()  # nothing written for a bad scenario
+
+
+def test_out_that_is_a_file_is_refused_and_kept(tmp_path):
+    target = tmp_path / "taken"
+    target.write_text("keep me")
+    result = invoke("run", "paper-6.1", "--out", str(target), "--set", "duration=0.1")
+    assert result.exit_code == 2 and "not a directory" in result.output
+    assert target.read_text() == "keep me"
+
+
+def test_a_diverging_loop_is_reported_without_traceback(tmp_path):
+    # beta = -1: strong positive force feedback, the force grows without bound
+    result = invoke(
+        "run",
+        "paper-6.2",
+        "--out",
+        str(tmp_path),
+        "--no-plot",
+        "--set",
+        "controller={type='lag-feedforward', k_d=0.05, k_s=1.0, alpha=0.0, beta=-1.0}",
+        "--set",
+        "target.tau_m=0.2",
+        "--set",
+        "target.k_m=50",
+        "--set",
+        "duration=15",
+    )
+    assert result.exit_code == 1
+    assert result.output.startswith("error: the loop diverged at t =")
+    assert not (tmp_path / "timeseries.csv").exists()
