@@ -1,0 +1,103 @@
+"""Benchmark: one compensator step, and one paper-6.2 run against scipy's dlsim.
+
+Run ``python benchmarks/bench_compliant.py``. Everything is measured side by side in one
+process, best of several repeats, so the ratios are what to read on a noisy machine.
+Prints a Markdown table (docs/performance.md keeps one such run).
+"""
+
+from __future__ import annotations
+
+import platform
+import tempfile
+import timeit
+from pathlib import Path
+
+import numpy as np
+import scipy.signal
+
+from compliant.control.registry import COMPENSATORS
+from compliant.report.figures import plot_run
+from compliant.scenarios import build_compensator, load, run, signals
+
+STEP_PARAMS = {
+    "adaptive-pi": dict(k_p0=0.004, k_i=0.1, alpha=1e-4),
+    "pid": dict(k_p=0.004, k_i=0.1, k_d=0.001),
+    "lag-feedforward": dict(k_d=0.05, k_s=1.0, alpha=0.002, beta=0.01),
+    "stability-beta": dict(
+        k_d=0.05, k_s=1.0, alpha=0.002, beta0=0.0099, gamma=0.012, tau=5.0, F_m=10.0
+    ),
+    "adaptive-pid": dict(alpha1=50.0, alpha2=0.1, beta1=0.05, beta2=1e-3, gamma1=0.01, gamma2=1e-4),
+    "mrac": dict(
+        tau_m=0.2,
+        k_m=50.0,
+        k_d=0.05,
+        k_s=1.0,
+        alpha0=1e-5,
+        beta0=1e-5,
+        gamma1=1e-7,
+        lambda1=1e-3,
+        sigma1=1e-4,
+        sigma2=1e-4,
+    ),
+}
+
+
+def best(stmt, number: int, repeat: int = 7) -> float:
+    """Best time of one call of ``stmt`` (seconds)."""
+    return min(timeit.repeat(stmt, number=number, repeat=repeat)) / number
+
+
+def step_costs() -> dict[str, float]:
+    out = {}
+    args = {"F_r": 10.0, "F": 9.5, "v": 0.01, "x_r": 0.2}
+    for name, params in STEP_PARAMS.items():
+        c = COMPENSATORS[name].build(dt=1e-3, **params)
+        a = [args[n] for n in c.inputs]
+        c.step(*a)  # started: the steady-state path
+        out[name] = best(lambda c=c, a=a: c.step(*a), number=20000)
+    return out
+
+
+def linear_loop_dlsim(scenario) -> tuple[float, int]:
+    """dlsim of the fixed-gain loop (43) of the same length: F/x_r = b k_e (k_d s + k_s)/Delta."""
+    p = build_compensator(scenario).params
+    axis, k_e = scenario.axis, scenario.surface.k_en
+    alpha, beta = 0.0025, 0.0099  # the gains the adaptation reaches on k_e = 100
+    b, bp, a = axis.b, axis.b_prime(k_e), axis.a
+    num = [b * k_e * p.k_d, b * k_e * p.k_s]
+    den = [
+        p.k_d,
+        p.k_s + a * p.k_d,
+        a * p.k_s + bp * p.k_d + alpha * b * k_e,
+        bp * p.k_s + beta * b * k_e,
+    ]
+    system = scipy.signal.cont2discrete(scipy.signal.tf2ss(num, den), scenario.dt, method="zoh")
+    u = np.full(scenario.samples, 0.2)
+    return best(lambda: scipy.signal.dlsim(system, u), number=3), len(u)
+
+
+def main() -> None:
+    scenario = load("paper-6.2")
+    steps = step_costs()
+    t_run = best(lambda: run(scenario), number=3)
+    t_dlsim, n = linear_loop_dlsim(scenario)
+    result = run(scenario)
+    with tempfile.TemporaryDirectory() as tmp:
+        t_fig = best(lambda: plot_run(result, Path(tmp) / "f.png", title="paper-6.2"), 1, 3)
+    assert len(signals(scenario)["t"]) == n
+    print(
+        f"machine: {platform.processor() or platform.machine()}, Python {platform.python_version()}"
+    )
+    print("\n| compensator step (started) | µs per step |\n|---|---|")
+    for name, t in steps.items():
+        print(f"| {name} | {t * 1e6:.2f} |")
+    print(f"\n| paper-6.2, {n} samples | ms | ratio to dlsim |\n|---|---|---|")
+    print(f"| scipy.signal.dlsim, fixed-gain linear loop (43) | {t_dlsim * 1e3:.1f} | 1.00 |")
+    label = "compliant run: nonlinear plant + MRAC, recorded"
+    print(f"| {label} | {t_run * 1e3:.1f} | {t_run / t_dlsim:.2f} |")
+    print(f"| its figure (plot_run, PNG) | {t_fig * 1e3:.1f} | {t_fig / t_dlsim:.2f} |")
+    print(f"\nper control period in the run: {t_run / n * 1e6:.2f} µs")
+
+
+if __name__ == "__main__":
+    main()
