@@ -19,27 +19,7 @@ from compliant.control.registry import COMPENSATORS
 from compliant.report.figures import plot_run
 from compliant.scenarios import build_compensator, load, run, signals
 
-STEP_PARAMS = {
-    "adaptive-pi": dict(k_p0=0.004, k_i=0.1, alpha=1e-4),
-    "pid": dict(k_p=0.004, k_i=0.1, k_d=0.001),
-    "lag-feedforward": dict(k_d=0.05, k_s=1.0, alpha=0.002, beta=0.01),
-    "stability-beta": dict(
-        k_d=0.05, k_s=1.0, alpha=0.002, beta0=0.0099, gamma=0.012, tau=5.0, F_m=10.0
-    ),
-    "adaptive-pid": dict(alpha1=50.0, alpha2=0.1, beta1=0.05, beta2=1e-3, gamma1=0.01, gamma2=1e-4),
-    "mrac": dict(
-        tau_m=0.2,
-        k_m=50.0,
-        k_d=0.05,
-        k_s=1.0,
-        alpha0=1e-5,
-        beta0=1e-5,
-        gamma1=1e-7,
-        lambda1=1e-3,
-        sigma1=1e-4,
-        sigma2=1e-4,
-    ),
-}
+STEPPED = ("adaptive-pi", "pid", "lag-feedforward", "stability-beta", "adaptive-pid", "mrac")
 
 
 def best(stmt, number: int, repeat: int = 7) -> float:
@@ -50,8 +30,8 @@ def best(stmt, number: int, repeat: int = 7) -> float:
 def step_costs() -> dict[str, float]:
     out = {}
     args = {"F_r": 10.0, "F": 9.5, "v": 0.01, "x_r": 0.2}
-    for name, params in STEP_PARAMS.items():
-        c = COMPENSATORS[name].build(dt=1e-3, **params)
+    for name in STEPPED:
+        c = COMPENSATORS[name].build(dt=1e-3, **COMPENSATORS[name].example)
         a = [args[n] for n in c.inputs]
         c.step(*a)  # started: the steady-state path
         out[name] = best(lambda c=c, a=a: c.step(*a), number=20000)

@@ -12,21 +12,10 @@ from compliant.control import (
     StabilityBetaParams,
 )
 from compliant.control.adaptive_compliance import TargetModel
+from compliant.control.registry import COMPENSATORS
 
 DT = 1e-3
-MRAC = dict(
-    dt=DT,
-    tau_m=0.2,
-    k_m=50.0,
-    k_d=0.05,
-    k_s=1.0,
-    alpha0=1e-5,
-    beta0=1e-5,
-    gamma1=1e-7,
-    lambda1=1e-3,
-    sigma1=1e-4,
-    sigma2=1e-4,
-)
+MRAC = {"dt": DT, **COMPENSATORS["mrac"].example}  # Section 6.2
 
 
 def test_target_model_matches_the_continuous_step_response_of_63():

@@ -13,19 +13,10 @@ from compliant.control import (
     lyapunov_weights,
 )
 from compliant.control.adaptive_pid import leaky_integral
+from compliant.control.registry import COMPENSATORS
 
 DT = 1e-3
-GAINS = dict(
-    alpha1=50.0,
-    alpha2=0.1,
-    beta1=0.05,
-    beta2=1e-3,
-    gamma1=0.01,
-    gamma2=1e-4,
-    k_p0=0.005,
-    k_d0=0.005,
-    g0=0.01,
-)
+GAINS = {**COMPENSATORS["adaptive-pid"].example, "g0": 0.01}
 
 
 @given(
@@ -112,22 +103,7 @@ def test_leaky_integral_solves_the_implicit_trapezoidal_step(base, sigma, integr
 
 @pytest.mark.parametrize("k_en", [10.0, 100.0, 1000.0])
 def test_velocity_form_with_sigma_reaches_the_setpoint(run_loop, k_en):
-    p = AdaptivePIDVelocityParams(
-        dt=DT,
-        w_p=0.5,
-        w_v=1.0,
-        alpha1=50.0,
-        alpha2=0.1,
-        beta1=0.05,
-        beta2=1e-3,
-        lambda1=100.0,
-        lambda2=1.0,
-        sigma1=0.01,
-        sigma2=0.01,
-        sigma3=0.01,
-        k_p0=0.005,
-        k_v0=0.5,
-    )
+    p = AdaptivePIDVelocityParams(dt=DT, **COMPENSATORS["adaptive-pid-velocity"].example)
     r = run_loop(AdaptivePIDVelocity(p), k_en=k_en, duration=3.0, F_r=10.0)
     assert abs(r.at("F", 3.0) - 10.0) < 0.05
     assert np.max(np.abs(r.window("F", 2.0, 3.0) - 10.0)) < 0.05

@@ -6,56 +6,9 @@ import pytest
 from compliant.control.registry import COMPENSATORS
 
 DT = 1e-3
-PARAMS = {
-    "pi": dict(k_p=0.004, k_i=0.1),
-    "pid": dict(k_p=0.004, k_i=0.1, k_d=0.001),
-    "adaptive-pi": dict(k_p0=0.004, k_i=0.1, alpha=1e-4),
-    "adaptive-pid": dict(
-        alpha1=50.0,
-        alpha2=0.1,
-        beta1=0.05,
-        beta2=1e-3,
-        gamma1=0.01,
-        gamma2=1e-4,
-        k_p0=0.005,
-        k_d0=0.005,
-    ),
-    "adaptive-pid-velocity": dict(
-        w_p=0.5,
-        w_v=1.0,
-        alpha1=50.0,
-        alpha2=0.1,
-        beta1=0.05,
-        beta2=1e-3,
-        lambda1=100.0,
-        lambda2=1.0,
-        sigma1=0.01,
-        sigma2=0.01,
-        sigma3=0.01,
-        k_v0=0.5,
-    ),
-    "lag": dict(k_d=0.05, k_s=1.0),
-    "damping": dict(k_d=0.5),
-    "lag-feedforward": dict(k_d=0.05, k_s=1.0, alpha=0.002, beta=0.01),
-    "impedance": dict(m=0.01, d=0.5, k=20.0),
-    "stability-beta": dict(
-        k_d=0.05, k_s=1.0, alpha=0.002, beta0=0.0099, gamma=0.012, tau=5.0, F_m=10.0
-    ),
-    "mrac": dict(
-        tau_m=0.2,
-        k_m=50.0,
-        k_d=0.05,
-        k_s=1.0,
-        alpha0=1e-5,
-        beta0=1e-5,
-        gamma1=1e-7,
-        lambda1=1e-3,
-        sigma1=1e-4,
-        sigma2=1e-4,
-        gamma2=1e-8,
-        lambda2=1e-5,
-    ),
-}
+# the registry's examples; MRAC also with the rate terms (gamma2, lambda2) switched on
+PARAMS = {name: entry.example for name, entry in COMPENSATORS.items()}
+PARAMS["mrac"] = {**PARAMS["mrac"], "gamma2": 1e-8, "lambda2": 1e-5}
 # a parameter to vary across the batch, per compensator
 VARIED = {
     "pi": "k_i",
@@ -74,7 +27,7 @@ BATCH, STEPS = 5, 400
 
 
 def test_every_registered_compensator_is_covered():
-    assert set(PARAMS) == set(COMPENSATORS) == set(VARIED)
+    assert set(COMPENSATORS) == set(VARIED)
 
 
 def inputs(names, rng):

@@ -16,72 +16,37 @@ from compliant.control import (
     PIDParams,
     StabilityBetaParams,
 )
+from compliant.control.registry import COMPENSATORS
 from compliant.models import ForceSensorParams, ServoAxisParams, SurfaceParams
 
+
 # class, valid keyword arguments, fields that must be > 0, fields that must be >= 0
+def example(name):
+    return {"dt": 1e-3, **COMPENSATORS[name].example}
+
+
 CASES = [
-    (
-        PIDParams,
-        dict(dt=1e-3, k_p=0.004, k_i=0.1, k_d=0.001),
-        {"dt", "omega_f"},
-        {"k_p", "k_i", "k_d"},
-    ),
-    (
-        AdaptivePIParams,
-        dict(dt=1e-3, k_p0=0.004, k_i=0.1, alpha=1e-4),
-        {"dt", "k_i"},
-        {"k_p0", "alpha"},
-    ),
+    (PIDParams, example("pid"), {"dt", "omega_f"}, {"k_p", "k_i", "k_d"}),
+    (AdaptivePIParams, example("adaptive-pi"), {"dt", "k_i"}, {"k_p0", "alpha"}),
     (
         AdaptivePIDParams,
-        dict(dt=1e-3, alpha1=50.0, alpha2=0.1, beta1=0.05, beta2=1e-3, gamma1=0.01, gamma2=1e-4),
+        example("adaptive-pid"),
         {"dt", "zeta", "omega", "omega_f"},
         {"alpha1", "alpha2", "beta1", "beta2", "gamma1", "gamma2"},
     ),
     (
         AdaptivePIDVelocityParams,
-        dict(
-            dt=1e-3,
-            w_p=0.5,
-            w_v=1.0,
-            alpha1=50.0,
-            alpha2=0.1,
-            beta1=0.05,
-            beta2=1e-3,
-            lambda1=100.0,
-            lambda2=1.0,
-            sigma1=0.01,
-        ),
+        example("adaptive-pid-velocity"),
         {"dt", "w_p", "w_v"},
         {"alpha1", "alpha2", "beta1", "beta2", "lambda1", "lambda2", "sigma1", "sigma2", "sigma3"},
     ),
-    (LagParams, dict(dt=1e-3, k_d=0.05, k_s=1.0), {"dt"}, {"k_d", "k_s"}),
-    (
-        LagFeedforwardParams,
-        dict(dt=1e-3, k_d=0.05, k_s=1.0, alpha=0.002, beta=0.01),
-        {"dt", "k_d"},
-        {"k_s"},
-    ),
-    (ImpedanceParams, dict(dt=1e-3, m=0.01, d=0.5, k=20.0), {"dt", "m"}, {"d", "k"}),
-    (
-        StabilityBetaParams,
-        dict(dt=1e-3, k_d=0.05, k_s=1.0, alpha=0.002, beta0=0.01, gamma=0.012, tau=5.0, F_m=10.0),
-        {"dt", "k_d", "tau"},
-        {"k_s", "gamma"},
-    ),
+    (LagParams, example("lag"), {"dt"}, {"k_d", "k_s"}),
+    (LagFeedforwardParams, example("lag-feedforward"), {"dt", "k_d"}, {"k_s"}),
+    (ImpedanceParams, example("impedance"), {"dt", "m"}, {"d", "k"}),
+    (StabilityBetaParams, example("stability-beta"), {"dt", "k_d", "tau"}, {"k_s", "gamma"}),
     (
         MRACParams,
-        dict(
-            dt=1e-3,
-            tau_m=0.2,
-            k_m=50.0,
-            k_d=0.05,
-            k_s=1.0,
-            alpha0=1e-5,
-            beta0=1e-5,
-            gamma1=1e-7,
-            lambda1=1e-3,
-        ),
+        example("mrac"),
         {"dt", "tau_m", "k_m", "k_d", "omega_f"},
         {"k_s", "gamma1", "gamma2", "lambda1", "lambda2", "sigma1", "sigma2"},
     ),

@@ -111,10 +111,6 @@ class StabilityBeta(ForceFilterCompensator):
     inputs = ("F",)
     signal_names = ("beta", "F_hat", "x_f")
 
-    def __init__(self, params: StabilityBetaParams) -> None:
-        super().__init__(params)
-        self._setup_filter(params.k_d, params.k_s, params.dt)
-
     def _initial_state(self) -> StabilityBetaState:
         return StabilityBetaState(beta=self.params.beta0)
 
@@ -215,7 +211,6 @@ class MRACompliance(ForceFilterCompensator):
         super().__init__(params)
         p = params
         self._h = p.dt / 2.0
-        self._setup_filter(p.k_d, p.k_s, p.dt)
         self.target = TargetModel(p.tau_m, p.k_m, p.k_d, p.k_s, p.dt)
         self._by_parts = p.alpha_form == "by-parts"
         self._need_rate = not self._by_parts or bool(np.any(np.asarray(p.gamma2) != 0))

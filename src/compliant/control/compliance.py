@@ -31,6 +31,14 @@ __all__ = [
 ]
 
 
+@dataclass(slots=True)
+class FilterState:
+    k: int = 0
+    F: Any = 0.0
+    F_hat: Any = 0.0
+    x_f: Any = 0.0
+
+
 class ForceFilterCompensator(Compensator):
     """A compliance compensator built on the low-pass ``F^ = F/(k_d s + k_s)`` of (70).
 
@@ -41,9 +49,13 @@ class ForceFilterCompensator(Compensator):
 
     mode = "compliance"
 
-    def _setup_filter(self, k_d: Any, k_s: Any, dt: float) -> None:
-        self._fc, self._fg0, self._fg1 = first_order_coefficients(k_d, k_s, dt)
-        self._fseed = static_gain(k_s)
+    def __init__(self, params: Any) -> None:
+        super().__init__(params)
+        self._fc, self._fg0, self._fg1 = first_order_coefficients(params.k_d, params.k_s, params.dt)
+        self._fseed = static_gain(params.k_s)
+
+    def _initial_state(self) -> Any:
+        return FilterState()
 
     def _filter(self, F: Any) -> Any:
         """Advance ``F^`` by one sample of ``F`` and return it (call before ``k += 1``)."""
@@ -74,14 +86,6 @@ class LagParams:
             raise ValueError("LagParams.k_d and k_s must not both be 0")
 
 
-@dataclass(slots=True)
-class FilterState:
-    k: int = 0
-    F: Any = 0.0
-    F_hat: Any = 0.0
-    x_f: Any = 0.0
-
-
 class Lag(ForceFilterCompensator):
     """Conventional lag compliance compensator: ``k_d x_f' + k_s x_f = F`` (34).
 
@@ -92,13 +96,6 @@ class Lag(ForceFilterCompensator):
 
     inputs = ("F",)
     signal_names = ("F_hat", "x_f")
-
-    def __init__(self, params: LagParams) -> None:
-        super().__init__(params)
-        self._setup_filter(params.k_d, params.k_s, params.dt)
-
-    def _initial_state(self) -> FilterState:
-        return FilterState()
 
     def step(self, F: Any) -> Any:
         """One sample: measured force ``F`` in, ``x_f`` out."""
@@ -157,13 +154,6 @@ class LagFeedforward(ForceFilterCompensator):
 
     inputs = ("F",)
     signal_names = ("F_hat", "x_f")
-
-    def __init__(self, params: LagFeedforwardParams) -> None:
-        super().__init__(params)
-        self._setup_filter(params.k_d, params.k_s, params.dt)
-
-    def _initial_state(self) -> FilterState:
-        return FilterState()
 
     def step(self, F: Any) -> Any:
         """One sample: measured force ``F`` in, ``x_f`` out."""
