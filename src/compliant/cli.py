@@ -7,6 +7,7 @@ Exit status: 0 on success; 2 on bad input, with a one-line message naming what i
 from __future__ import annotations
 
 import functools
+import json
 import sys
 from collections.abc import Callable
 from pathlib import Path
@@ -124,9 +125,266 @@ def reproduce_command(out: Path) -> None:
     console.print(f"figures and data in {out}/")
 
 
+@cli.command("analyze")
+@click.argument("scenario")
+@click.option(
+    "--set",
+    "overrides",
+    multiple=True,
+    metavar="KEY=VALUE",
+    help="Override a scenario field (dotted key).",
+)
+@click.option(
+    "--period",
+    type=float,
+    default=None,
+    help="Control period T of the sampled loop (default: the scenario's dt).",
+)
+@click.option(
+    "--delay", type=int, default=0, show_default=True, help="Samples of delay in the sampled loop."
+)
+@click.option("--rigid", is_flag=True, help="The paper's servo model: b' = b (K_m -> inf).")
+@click.option("--json", "as_json", is_flag=True, help="Print the figures as JSON.")
+@click.option(
+    "--plot",
+    "plot_dir",
+    type=click.Path(path_type=Path),
+    default=None,
+    help="Write rlocus.png and sampled-limit.png to this folder.",
+)
+@_user_errors
+def analyze_command(
+    scenario: str,
+    overrides: tuple[str, ...],
+    period: float | None,
+    delay: int,
+    rigid: bool,
+    as_json: bool,
+    plot_dir: Path | None,
+) -> None:
+    """Stability of SCENARIO's compensator: limits in k_e, poles, the paper's conditions."""
+    from .analysis import linearise, root_locus_map, stability_summary
+    from .models import Surface
+    from .scenarios import build_compensator
+
+    loaded = load(scenario, overrides)
+    params = build_compensator(loaded).params
+    k_e = float(Surface(loaded.surface).stiffness(0.0, loaded.reference.s0))
+    T = loaded.dt if period is None else period
+    summary = {
+        "scenario": loaded.name,
+        **stability_summary(params, loaded.axis, k_e, period=T, delay=delay, rigid=rigid),
+    }
+    if as_json:
+        click.echo(json.dumps(summary, indent=2))
+    else:
+        _print_summary(summary)
+    if plot_dir is not None:
+        import numpy as np
+
+        from .analysis import k_e_max_sampled
+        from .report.figures import plot_root_locus, plot_sampled_limit
+        from .report.outputs import prepare_out, write_atomic
+
+        folder = prepare_out(plot_dir)
+        K = linearise(params, loaded.axis, k_e)
+        locus = root_locus_map(loaded.axis, K, rigid=rigid)
+        servo = "b' = b" if rigid else "b' = b + k_e/J_m"
+        title = f"{loaded.name}: root locus over k_e ({K.note}; {servo})"
+        write_atomic(folder / "rlocus.png", functools.partial(plot_root_locus, locus, title=title))
+        periods = np.geomspace(1e-4, 1e-1, 25)
+        limits = [k_e_max_sampled(loaded.axis, K, float(p), delay, rigid=rigid) for p in periods]
+        draw = functools.partial(
+            plot_sampled_limit,
+            periods,
+            limits,
+            summary["k_e_max_continuous"],
+            title=f"{loaded.name}: stiffness limit of the sampled loop",
+        )
+        write_atomic(folder / "sampled-limit.png", draw)
+
+
+def _print_summary(summary: dict[str, Any]) -> None:
+    from rich.console import Console
+    from rich.table import Table
+
+    def limit(v: float | None) -> str:
+        return "none up to 1e7" if v is None else f"{v:.6g}"
+
+    console = Console()
+    console.print(
+        f"[bold]{summary['scenario']}[/bold]: {summary['compensator']}, "
+        f"{summary['linearisation']}; servo {summary['servo_model']}"
+    )
+    console.print(
+        f"k_e = {summary['k_e']:g}: continuous "
+        f"{'stable' if summary['stable_continuous'] else 'UNSTABLE'}, sampled at "
+        f"T = {summary['period']:g} s with {summary['delay']} delay "
+        f"{'stable' if summary['stable_sampled'] else 'UNSTABLE'} "
+        f"(spectral radius {summary['spectral_radius']:.6f})"
+    )
+    console.print(
+        f"k_e,max continuous: {limit(summary['k_e_max_continuous'])}; "
+        f"sampled: {limit(summary['k_e_max_sampled'])}"
+    )
+    poles = ", ".join(f"{re:.4g}{im:+.4g}j" for re, im in summary["poles_continuous"])
+    console.print(f"poles: {poles}")
+    if summary["conditions"]:
+        table = Table("equation", "condition", "margin", "holds")
+        for c in summary["conditions"]:
+            table.add_row(
+                c["equation"],
+                c["statement"],
+                f"{c['margin']:.4g}",
+                "yes" if c["holds"] else "[red]no[/red]",
+            )
+        console.print(table)
+
+
+@cli.command("identify")
+@click.argument("csv_path", type=click.Path(path_type=Path))
+@click.option(
+    "--x-r",
+    "x_r",
+    type=float,
+    default=None,
+    help="Step size (default: x_r - x at the first sample, from the CSV).",
+)
+@click.option("--column", default=None, help="Force column (default: F_meas if present, else F).")
+@click.option(
+    "--k-e",
+    "k_e",
+    type=float,
+    default=None,
+    help="Stiffness of the identification surface, if known (separates b and K_m).",
+)
+@click.option(
+    "--range",
+    "k_range",
+    type=(float, float),
+    default=None,
+    help="Stiffness range to design the adaptive PI for (default: 0.25 to 4 x G).",
+)
+@click.option(
+    "--k-m",
+    "k_m",
+    type=float,
+    default=None,
+    help="Target apparent stiffness for the compliance design (47).",
+)
+@click.option(
+    "--period",
+    type=float,
+    default=0.001,
+    show_default=True,
+    help="Control period for the predicted sampled limit.",
+)
+@click.option("--json", "as_json", is_flag=True, help="Print the estimates and design as JSON.")
+@_user_errors
+def identify_command(
+    csv_path: Path,
+    x_r: float | None,
+    column: str | None,
+    k_e: float | None,
+    k_range: tuple[float, float] | None,
+    k_m: float | None,
+    period: float,
+    as_json: bool,
+) -> None:
+    """Estimate the servo from an open-loop force step (CSV) and suggest gains."""
+    from .analysis import (
+        AnalysisError,
+        design_adaptive_pi,
+        design_beta,
+        identify_step,
+        k_e_max_continuous,
+        k_e_max_sampled,
+        linearise,
+    )
+    from .control import AdaptivePIParams
+    from .models import ServoAxisParams
+
+    data = _read_columns(csv_path)
+    name = column or ("F_meas" if "F_meas" in data else "F")
+    for needed in ("t", name):
+        if needed not in data:
+            raise AnalysisError(f"{csv_path}: no column {needed!r} (has {', '.join(data)})")
+    if x_r is None:
+        if "x_r" not in data or "x" not in data:
+            raise AnalysisError(
+                f"{csv_path}: give --x-r, or columns x_r and x to read the step from"
+            )
+        x_r = float(data["x_r"][0] - data["x"][0])
+    fit = identify_step(data["t"], data[name], x_r, k_e=k_e)
+    k_range = k_range or (0.25 * fit.forward_gain, 4.0 * fit.forward_gain)
+    design = design_adaptive_pi(fit, k_range)
+    exact = fit.K_m is not None and fit.b is not None and fit.K_m != float("inf")
+    axis = ServoAxisParams.from_ab(
+        fit.a, fit.b if exact and fit.b else fit.b_prime, fit.K_m if exact and fit.K_m else 1.0
+    )
+    params = AdaptivePIParams(dt=period, k_p0=design.k_p0, k_i=design.k_i, alpha=design.alpha)
+    K = linearise(params, axis, k_range[1])
+    report: dict[str, Any] = {
+        "fit": fit.as_dict(),
+        "servo_model": "exact" if exact else "rigid (b' = b): give --k-e to separate K_m",
+        "adaptive_pi": design.as_dict(),
+        "predicted_k_e_max_continuous": k_e_max_continuous(axis, K, rigid=not exact),
+        "predicted_k_e_max_sampled": k_e_max_sampled(axis, K, period, rigid=not exact),
+    }
+    if k_m is not None:
+        report["compliance"] = {"k_m": k_m, "k_s": 1.0, "beta": design_beta(fit, k_m)}
+    if as_json:
+        click.echo(json.dumps(report, indent=2))
+        return
+    click.echo(
+        f"a = {fit.a:.5g}, b' = {fit.b_prime:.5g}, forward gain b k_e/b' = "
+        f"{fit.forward_gain:.5g} (step {fit.x_r:g}, RMS residual {fit.rms_residual:.3g})"
+    )
+    if exact:
+        click.echo(f"with k_e = {k_e:g}: b = {fit.b:.5g}, K_m = {fit.K_m:.5g}")
+    click.echo(
+        f"adaptive PI for k_e in [{k_range[0]:g}, {k_range[1]:g}]: k_p0 = {design.k_p0:.4g}, "
+        f"k_i = {design.k_i:.4g}, alpha = {design.alpha:.4g} "
+        f"({design.margin:.0%} margin against (29) at k_max)"
+    )
+    for key in ("predicted_k_e_max_continuous", "predicted_k_e_max_sampled"):
+        value = report[key]
+        click.echo(
+            f"{key.replace('_', ' ')}: {'none up to 1e7' if value is None else f'{value:.5g}'}"
+        )
+    if k_m is not None:
+        click.echo(f"compliance: beta = {report['compliance']['beta']:.5g} for k_m = {k_m:g} (47)")
+
+
+def _read_columns(path: Path) -> dict[str, Any]:
+    import csv
+
+    import numpy as np
+
+    with open(path, newline="") as f:
+        rows = list(csv.reader(f))
+    if len(rows) < 2:
+        raise ValueError(f"{path}: expected a header row and data rows")
+    header, body = rows[0], rows[1:]
+    try:
+        values = np.array(body, dtype=float)
+    except ValueError:
+        raise ValueError(f"{path}: data rows must be numbers") from None
+    if values.ndim != 2 or values.shape[1] != len(header):
+        raise ValueError(f"{path}: every row must have {len(header)} values")
+    return {name: values[:, i] for i, name in enumerate(header)}
+
+
 def main() -> None:
-    """Console-script entry point."""
-    cli()
+    """Console-script entry point: usage errors are one line and exit 2 too."""
+    try:
+        cli.main(standalone_mode=False)
+    except click.exceptions.Abort:
+        click.echo("aborted", err=True)
+        sys.exit(1)
+    except click.ClickException as exc:
+        click.echo(f"error: {exc.format_message()}", err=True)
+        sys.exit(exc.exit_code)
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -19,7 +19,9 @@ __all__ = [
     "plot_adaptive_pid",
     "plot_force",
     "plot_gains",
+    "plot_root_locus",
     "plot_run",
+    "plot_sampled_limit",
     "stiffness_changes",
 ]
 
@@ -147,4 +149,79 @@ def plot_adaptive_pid(
     ax_d.legend(fontsize=8)
     for a in (ax, ax_d):
         a.grid(True, alpha=0.3)
+    return _save(fig, path)
+
+
+def plot_root_locus(locus: Any, path: str | Path, *, title: str) -> Path:
+    """Closed-loop poles over ``k_e`` (colour: log10 k_e), as the paper's Figures 8, 10, 13.
+
+    Open-loop poles (``k_e -> 0``) as crosses, zeros (``k_e -> inf``) as circles, the
+    asymptotes dashed from their centre.
+    """
+    fig, ax = plt.subplots(figsize=(6.4, 5.6))
+    colour = np.repeat(np.log10(locus.k_e)[:, None], locus.loci.shape[1], axis=1)
+    points = ax.scatter(locus.loci.real, locus.loci.imag, c=colour, s=4, cmap="viridis")
+    fig.colorbar(points, ax=ax, label=r"$\log_{10} k_e$")
+    ax.plot(
+        locus.open_loop_poles.real,
+        locus.open_loop_poles.imag,
+        "kx",
+        markersize=8,
+        label="poles at $k_e \\to 0$",
+    )
+    if len(locus.zeros):
+        ax.plot(
+            locus.zeros.real,
+            locus.zeros.imag,
+            "ko",
+            mfc="none",
+            markersize=8,
+            label="zeros ($k_e \\to \\infty$)",
+        )
+    ends = np.concatenate([locus.open_loop_poles, locus.zeros, [locus.centre or 0.0]])
+    reach = 2.5 * max(float(np.max(np.abs(ends))), 1.0)  # the region where the locus turns
+    if locus.centre is not None:
+        angles = ", ".join(f"{a:g}°" for a in locus.angles)
+        for angle in locus.angles:
+            direction = np.exp(1j * np.deg2rad(angle))
+            end = locus.centre + 3 * reach * direction
+            ax.plot([locus.centre, end.real], [0.0, end.imag], "--", color="tab:red", lw=0.8)
+        ax.plot(
+            [],
+            [],
+            "--",
+            color="tab:red",
+            label=f"asymptotes {angles} through {locus.centre:.3g}",
+        )
+    ax.axvline(0.0, color="0.3", lw=0.8)
+    ax.axhline(0.0, color="0.3", lw=0.8)
+    ax.set_xlim(-1.2 * reach, 0.6 * reach)
+    ax.set_ylim(-reach, reach)
+    ax.set_xlabel("Re s (1/s)")
+    ax.set_ylabel("Im s (1/s)")
+    ax.set_title(title, fontsize=10)
+    ax.legend(fontsize=7, loc="lower left")
+    ax.grid(True, alpha=0.3)
+    return _save(fig, path)
+
+
+def plot_sampled_limit(
+    periods: np.ndarray,
+    limits: list[float | None],
+    continuous: float | None,
+    path: str | Path,
+    *,
+    title: str,
+) -> Path:
+    """``k_e,max`` of the sampled loop against the control period, beside the continuous one."""
+    fig, ax = plt.subplots(figsize=(6.4, 4.0))
+    values = np.array([np.nan if v is None else v for v in limits], dtype=float)
+    ax.loglog(periods, values, "o-", color="tab:blue", ms=3, label="$k_{e,max}$ sampled")
+    if continuous is not None:
+        ax.axhline(continuous, color="tab:orange", ls="--", label="$k_{e,max}$ continuous")
+    ax.set_xlabel("control period T (s)")
+    ax.set_ylabel("$k_{e,max}$")
+    ax.set_title(title, fontsize=10)
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=8)
     return _save(fig, path)
