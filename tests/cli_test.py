@@ -122,3 +122,109 @@ def test_a_diverging_loop_is_reported_without_traceback(tmp_path):
     assert result.exit_code == 1
     assert result.output.startswith("error: the loop diverged at t =")
     assert not (tmp_path / "timeseries.csv").exists()
+
+
+def test_analyze_json_has_the_contract_keys():
+    result = invoke("analyze", "paper-6.1", "--json")
+    assert result.exit_code == 0, result.output
+    data = json.loads(result.output)
+    for key in (
+        "k_e_max_continuous",
+        "k_e_max_sampled",
+        "poles_continuous",
+        "poles_sampled",
+        "conditions",
+        "stable_continuous",
+        "stable_sampled",
+    ):
+        assert key in data
+    assert data["k_e_max_continuous"] == pytest.approx(169.49, abs=0.01)
+    assert data["period"] == 0.001 and data["k_e_max_sampled"] < data["k_e_max_continuous"]
+    assert {c["equation"] for c in data["conditions"]} == {"(29)", "(26)"}
+    slower = json.loads(
+        invoke("analyze", "paper-6.1", "--json", "--period", "0.01", "--delay", "1").output
+    )
+    assert slower["k_e_max_sampled"] < data["k_e_max_sampled"]
+
+
+def test_analyze_no_finite_limit_is_null():
+    result = invoke(
+        "analyze",
+        "paper-6.2",
+        "--json",
+        "--set",
+        "controller={type='lag-feedforward', k_d=0.05, k_s=1.0, alpha=0.002, beta=0.01}",
+        "--set",
+        "target.tau_m=0.2",
+        "--set",
+        "target.k_m=50",
+    )
+    assert result.exit_code == 0, result.output
+    data = json.loads(result.output)
+    assert data["k_e_max_continuous"] is None and data["k_e_max_sampled"] > 1e4
+
+
+def test_analyze_writes_figures(tmp_path):
+    result = invoke("analyze", "paper-6.1", "--plot", str(tmp_path))
+    assert result.exit_code == 0, result.output
+    assert "169.492" in result.output
+    for name in ("rlocus.png", "sampled-limit.png"):
+        assert (tmp_path / name).stat().st_size > 10_000
+
+
+def test_identify_reads_a_run_and_designs(tmp_path):
+    out = tmp_path / "step"
+    result = invoke(
+        "run",
+        "paper-6.1",
+        "--out",
+        str(out),
+        "--no-plot",
+        "--set",
+        "controller={type='pi', k_p=0.0, k_i=0.0}",
+        "--set",
+        "environment.changes=[]",
+        "--set",
+        "sensor.noise_std=0.1",
+        "--set",
+        "duration=3",
+    )
+    assert result.exit_code == 0, result.output
+    result = invoke("identify", str(out / "timeseries.csv"), "--k-m", "50", "--json")
+    assert result.exit_code == 0, result.output
+    report = json.loads(result.output)
+    assert report["fit"]["a"] == pytest.approx(10.0, rel=0.02)
+    assert report["fit"]["forward_gain"] == pytest.approx(99.0, rel=0.02)
+    design = report["adaptive_pi"]
+    assert design["k_i"] < 10.0 * (design["k_p0"] + 1 / design["k_e_range"][1])
+    assert report["predicted_k_e_max_continuous"] is None or (
+        report["predicted_k_e_max_continuous"] > design["k_e_range"][1]
+    )
+    assert report["compliance"]["beta"] == pytest.approx(0.0099, abs=3e-4)
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["analyze", "paper-6.1", "--period", "-1"], "period must be finite and > 0"),
+        (["analyze", "paper-6.1", "--period", "abc"], "'abc' is not a valid float"),
+        (
+            [
+                "analyze",
+                "paper-6.1",
+                "--set",
+                "controller={type='adaptive-pid-velocity', w_p=0.5, w_v=1.0, alpha1=1.0, "
+                "alpha2=0.1, beta1=0.1, beta2=0.0, lambda1=0.0, lambda2=0.0}",
+            ],
+            "no constant-gain analysis",
+        ),
+        (["identify", "/no/such.csv"], "No such file"),
+    ],
+)
+def test_analysis_user_errors_exit_2_with_one_line(args, message):
+    proc = subprocess.run(
+        [sys.executable, "-m", "compliant.cli", *args], capture_output=True, text=True, check=False
+    )
+    assert proc.returncode == 2
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and message in lines[0], proc.stderr

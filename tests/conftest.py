@@ -18,7 +18,7 @@ from compliant.sim import Result, simulate
 DT = 1e-3
 
 
-@pytest.fixture
+@pytest.fixture(scope="session")
 def servo() -> ServoAxisParams:
     """The servo of the paper scenarios: a = 10, b = 25, K_m = 1e4 lb/in."""
     return ServoAxisParams.from_ab(a=10.0, b=25.0, K_m=1.0e4)

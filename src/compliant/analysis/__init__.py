@@ -22,7 +22,7 @@ from .loop import (
     linearise,
     matched_gains,
     poles,
-    sampled_characteristic,
+    sampled_loop_matrix,
     sampled_poles,
 )
 from .rlocus import RootLocus, asymptotes, root_locus_map
@@ -55,7 +55,7 @@ __all__ = [
     "root_locus_map",
     "routh",
     "routh_array",
-    "sampled_characteristic",
+    "sampled_loop_matrix",
     "sampled_poles",
     "stability_summary",
     "stable_continuous",

@@ -2,8 +2,12 @@
 
 Section 6.1 commands a step ``x_r`` with no force feedback (``x_f = 0``) and reads the
 force response as a second-order loop ``F/x_r = G b'/(s^2 + a s + b')`` with forward gain
-``G = b k_e/b'`` and attenuation ``a``. :func:`identify_step` fits ``(a, b', G)`` by
-nonlinear least squares (scipy) to the whole recorded response. From them:
+``G = b k_e/b'`` and attenuation ``a``. A damper in the surface (SPEC §6: ``F = k_e x + c_e x'``
+while moving in) adds a zero, ``G b' (tau_z s + 1)/(s^2 + a s + b')`` with
+``tau_z = c_e/k_e``, near the loop's bandwidth: it is fitted too (0 for a plain spring),
+else it biases ``a`` several-fold. :func:`identify_step` fits ``(a, b', G)`` to the
+whole recorded response: linear least squares on the twice-integrated equation for a
+start, then nonlinear least squares (scipy) on the step response itself. From them:
 
 - :func:`design_adaptive_pi` picks ``k_p0`` and ``k_i`` for the adaptive PI (27), (31) with
   a stated margin against (29) over a declared stiffness range;
@@ -19,6 +23,7 @@ from dataclasses import asdict, dataclass
 from typing import Any
 
 import numpy as np
+import scipy.integrate
 import scipy.optimize
 import scipy.signal
 
@@ -34,6 +39,7 @@ class StepFit:
     a: float
     b_prime: float
     forward_gain: float
+    tau_z: float  # time constant of the zero: c_e/k_e for a damper moving in (SPEC §6)
     x_r: float
     rms_residual: float
     k_e: float | None = None
@@ -45,13 +51,32 @@ class StepFit:
 
 
 def _response(theta: np.ndarray, t: np.ndarray, x_r: float) -> np.ndarray:
-    a, b_prime, gain = theta
-    _, y = scipy.signal.step(([gain * b_prime], [1.0, a, b_prime]), T=t)
+    """The model's force step response for ``theta = (a, b', G, tau_z)``."""
+    a, b_prime, gain, tau_z = theta
+    c0 = gain * b_prime  # controllable canonical form: no ill-conditioned leading zero
+    system = ([[0.0, 1.0], [-b_prime, -a]], [[0.0], [1.0]], [[c0, c0 * tau_z]], [[0.0]])
+    _, y = scipy.signal.step(system, T=t)
     return x_r * y
 
 
+def _integral_fit(t: np.ndarray, F: np.ndarray, x_r: float) -> np.ndarray:
+    """Linear least squares on the twice-integrated model, the starting point of the fit.
+
+    From rest, ``F'' + a F' + b' F = G b' (x_r + tau_z x_r')`` integrates twice to
+    ``F + a ∫F + b' ∫∫F = G b' x_r (t^2/2 + tau_z t)``: linear in its unknowns, and no
+    derivative of the noisy force is needed.
+    """
+    I1 = scipy.integrate.cumulative_trapezoid(F, t, initial=0.0)
+    I2 = scipy.integrate.cumulative_trapezoid(I1, t, initial=0.0)
+    X = np.column_stack([-I1, -I2, t**2 / 2, t])
+    (a, b_prime, c2, c1), *_ = np.linalg.lstsq(X, F, rcond=None)
+    if not (a > 0 and b_prime > 0 and c2 / x_r > 0):
+        raise AnalysisError("identify: the response is not that of a stable second-order step")
+    return np.array([a, b_prime, c2 / (b_prime * x_r), max(c1 / c2, 0.0)])
+
+
 def identify_step(t: Any, F: Any, x_r: float, *, k_e: float | None = None) -> StepFit:
-    """Fit ``(a, b', G)`` to a force response ``F(t)`` to a step ``x_r`` applied at ``t[0]``.
+    """Fit ``(a, b', G, tau_z)`` to the force response ``F(t)`` to a step ``x_r`` at ``t[0]``.
 
     With the stiffness ``k_e`` of the identification surface also known, the servo
     separates: ``b = G b'/k_e`` and ``K_m = b k_e/(b' - b)`` (``inf`` when ``b' = b``).
@@ -67,32 +92,21 @@ def identify_step(t: Any, F: Any, x_r: float, *, k_e: float | None = None) -> St
     if np.any(np.diff(t) <= 0):
         raise AnalysisError("identify: t must increase")
     t = t - t[0]
-    tail = F[t >= 0.8 * t[-1]]
-    gain0 = float(np.mean(tail) / x_r)
-    if gain0 <= 0:
-        raise AnalysisError("identify: the response does not settle to a positive force")
-    t63 = float(t[np.argmax(F / (gain0 * x_r) >= 0.63)]) or float(t[-1]) / 10
-    best = None
-    for zeta in (0.4, 1.0, 2.0):
-        w = 2.0 / max(t63, 1e-9)
-        fit = scipy.optimize.least_squares(
-            lambda th: _response(th, t, x_r) - F,
-            x0=[2 * zeta * w, w * w, gain0],
-            bounds=([1e-9, 1e-9, 1e-12], [np.inf, np.inf, np.inf]),
-            x_scale="jac",
-        )
-        if best is None or fit.cost < best.cost:
-            best = fit
-    assert best is not None
-    a, b_prime, gain = (float(v) for v in best.x)
-    rms = float(np.sqrt(np.mean(best.fun**2)))
+    fit = scipy.optimize.least_squares(
+        lambda th: _response(th, t, x_r) - F,
+        x0=_integral_fit(t, F, x_r),
+        bounds=([1e-12, 1e-12, 1e-12, 0.0], np.inf),
+        x_scale="jac",
+    )
+    a, b_prime, gain, tau_z = (float(v) for v in fit.x)
+    rms = float(np.sqrt(np.mean(fit.fun**2)))
     b = K_m = None
     if k_e is not None:
         if not (math.isfinite(k_e) and k_e > 0):
             raise AnalysisError(f"identify: k_e must be finite and > 0, got {k_e!r}")
         b = gain * b_prime / k_e
         K_m = b * k_e / (b_prime - b) if b_prime > b else math.inf
-    return StepFit(a, b_prime, gain, x_r, rms, k_e, b, K_m)
+    return StepFit(a, b_prime, gain, tau_z, x_r, rms, k_e, b, K_m)
 
 
 @dataclass(frozen=True)

@@ -43,7 +43,7 @@ __all__ = [
     "linearise",
     "matched_gains",
     "poles",
-    "sampled_characteristic",
+    "sampled_loop_matrix",
     "sampled_poles",
 ]
 
@@ -184,7 +184,18 @@ def poles(
     return np.roots(characteristic(axis, K, k_e, rigid=rigid))
 
 
-def sampled_characteristic(
+def _discrete_compensator(K: Linearisation, period: float) -> tuple[np.ndarray, ...]:
+    """``(A, B, C, D)`` of ``K`` by the trapezoidal rule (Tustin), as the code runs it."""
+    num = np.trim_zeros(np.asarray(K.num, dtype=float), "f")
+    den = np.trim_zeros(np.asarray(K.den, dtype=float), "f")
+    if len(den) == 1:  # a static gain
+        return np.zeros((0, 0)), np.zeros((0, 1)), np.zeros((1, 0)), np.array([[num[-1] / den[0]]])
+    A, B, C, D = scipy.signal.tf2ss(num, den)
+    A, B, C, D, _ = scipy.signal.cont2discrete((A, B, C, D), period, "bilinear")
+    return A, B, C, D
+
+
+def sampled_loop_matrix(
     axis: ServoAxisParams,
     K: Linearisation,
     k_e: float,
@@ -193,23 +204,43 @@ def sampled_characteristic(
     *,
     rigid: bool = False,
 ) -> np.ndarray:
-    """Characteristic polynomial in ``z`` of the sampled loop with ``delay`` samples of delay."""
+    """State matrix of the sampled loop: servo with ZOH, Tustin compensator, ``delay`` samples.
+
+    States: the axis ``(x - x_e, x')`` discretised exactly, the compensator's, and a shift
+    register of ``delay`` past commands; ``F_k = k_e (x_k - x_e)`` is fed back at the
+    sample it is measured (as :func:`compliant.sim.simulate` does), ``x_c = x_r - x_f``
+    in effect for both modes (``e = F_r - F``).
+    """
     _check_k_e(k_e)
     if not (math.isfinite(period) and period > 0):
         raise AnalysisError(f"period must be finite and > 0, got {period!r}")
     if not (isinstance(delay, int) and delay >= 0):
         raise AnalysisError(f"delay must be an integer >= 0, got {delay!r}")
     b_prime = axis.b if rigid else axis.b_prime(k_e)
-    num_p, den_p, _ = scipy.signal.cont2discrete(
-        ([axis.b * k_e], [1.0, axis.a, b_prime]), period, "zoh"
+    plant = (
+        np.array([[0.0, 1.0], [-b_prime, -axis.a]]),
+        np.array([[0.0], [axis.b]]),
+        np.array([[k_e, 0.0]]),
+        np.zeros((1, 1)),
     )
-    num_k, den_k, _ = scipy.signal.cont2discrete((K.num, K.den), period, "bilinear")
-    num_p, num_k = np.ravel(num_p), np.ravel(num_k)
-    shift = np.zeros(delay + 1)
-    shift[0] = 1.0
-    return np.trim_zeros(
-        np.polyadd(np.polymul(np.polymul(den_k, den_p), shift), np.polymul(num_k, num_p)), "f"
-    )
+    Ap, Bp, Cp, _, _ = scipy.signal.cont2discrete(plant, period, "zoh")
+    Ak, Bk, Ck, Dk = _discrete_compensator(K, period)
+    n_p, n_k = Ap.shape[0], Ak.shape[0]
+    n = n_p + n_k + delay
+    M = np.zeros((n, n))
+    # command y_k = Ck xi_k - Dk Cp x_k, applied now (delay 0) or after `delay` samples
+    y = np.hstack([-Dk @ Cp, Ck, np.zeros((1, delay))])
+    M[n_p : n_p + n_k, :n_p] = -Bk @ Cp
+    M[n_p : n_p + n_k, n_p : n_p + n_k] = Ak
+    M[:n_p, :n_p] = Ap
+    if delay == 0:
+        M[:n_p] += Bp @ y
+    else:
+        M[:n_p, n - 1] = Bp[:, 0]
+        M[n_p + n_k] = y
+        for i in range(1, delay):
+            M[n_p + n_k + i, n_p + n_k + i - 1] = 1.0
+    return M
 
 
 def sampled_poles(
@@ -221,5 +252,5 @@ def sampled_poles(
     *,
     rigid: bool = False,
 ) -> np.ndarray:
-    """Eigenvalues (``z``-plane poles) of the sampled loop."""
-    return np.roots(sampled_characteristic(axis, K, k_e, period, delay, rigid=rigid))
+    """Eigenvalues (``z``-plane poles) of the sampled loop (:func:`sampled_loop_matrix`)."""
+    return np.linalg.eigvals(sampled_loop_matrix(axis, K, k_e, period, delay, rigid=rigid))
