@@ -168,6 +168,11 @@ def analyze_command(
     from .scenarios import build_compensator
 
     loaded = load(scenario, overrides)
+    if loaded.axis is None:
+        raise ValueError(
+            f"{loaded.name}: analyze needs a one-axis scenario (an [axis]); for the "
+            "arm, identify its normal axis from a step first (compliant identify)"
+        )
     params = build_compensator(loaded).params
     k_e = float(Surface(loaded.surface).stiffness(0.0, loaded.reference.s0))
     T = loaded.dt if period is None else period

@@ -13,7 +13,7 @@ import numpy as np
 
 from .._numeric import as_number, check_params
 
-__all__ = ["Surface", "SurfaceParams", "series_stiffness"]
+__all__ = ["FreeSpace", "Surface", "SurfaceParams", "series_stiffness"]
 
 
 def series_stiffness(k_en: Any, k_sn: Any) -> Any:
@@ -93,3 +93,13 @@ class Surface:
         """Contact force ``F`` (SPEC §6): 0 out of contact, spring plus damper moving in."""
         k, c = self.coefficients(x, v, k_e)
         return k * (x - self.params.x_e) + c * v
+
+
+class FreeSpace(Surface):
+    """No surface at all: the servo axis in free space (``F = 0`` everywhere)."""
+
+    def __init__(self) -> None:
+        super().__init__(SurfaceParams())
+
+    def coefficients(self, x: float, v: float, k_e: float) -> tuple[float, float]:
+        return 0.0, 0.0

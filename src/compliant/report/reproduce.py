@@ -60,6 +60,7 @@ def reproduce(out: str | Path) -> dict[str, Any]:
         target_label="$F_m$ (target model (72))",
     )
     params = build_compensator(s62).params
+    assert s62.axis is not None
     k_e = r62["k_e"]
     t_change = float(r62.t[np.flatnonzero(np.diff(k_e))[0] + 1]) if np.any(np.diff(k_e)) else 0.0
     expected = [

@@ -48,9 +48,8 @@ def signals(scenario: Scenario) -> dict[str, np.ndarray]:
 
 
 def run(scenario: Scenario) -> Result:
-    """Simulate the scenario once (ignoring any sweep)."""
+    """Simulate the scenario once (ignoring any sweep), on the axis or on the arm."""
     compensator = build_compensator(scenario)
-    axis = ServoAxis(scenario.axis, Surface(scenario.surface), scenario.dt)
     sensor = ForceSensor(scenario.sensor, scenario.dt)
     sig = signals(scenario)
     F_target = None
@@ -59,6 +58,24 @@ def run(scenario: Scenario) -> Result:
         model = TargetModel(tg.tau_m, tg.k_m, tg.k_d, tg.k_s, scenario.dt)
         F_target = model.response(sig["x_r"] - scenario.surface.x_e)
     meta = {"scenario": scenario.name, "controller_type": scenario.controller_type}
+    if scenario.arm is not None:
+        from ..arm import Arm
+        from ..arm.loop import simulate_arm
+
+        return simulate_arm(
+            compensator,
+            Arm(scenario.arm, scenario.dt),
+            Surface(scenario.surface),
+            sensor,
+            y_r=sig["x_r"],
+            s_r=sig["s"],
+            F_r=sig.get("F_r"),
+            F_target=F_target,
+            y0=scenario.reference.x0,
+            meta=meta,
+        )
+    assert scenario.axis is not None
+    axis = ServoAxis(scenario.axis, Surface(scenario.surface), scenario.dt)
     return simulate(
         compensator,
         axis,

@@ -102,7 +102,8 @@ class Scenario:
     units: str
     duration: float
     dt: float
-    axis: ServoAxisParams
+    axis: ServoAxisParams | None
+    arm: Any  # compliant.arm.ArmParams for an arm scenario (MuJoCo), else None
     surface: SurfaceParams
     sensor: ForceSensorParams
     reference: Reference
@@ -122,6 +123,7 @@ class Scenario:
 _TOP_KEYS = {"name", "description", "units", "duration", "dt"}
 _SECTIONS = {
     "axis",
+    "arm",
     "environment",
     "sensor",
     "reference",
@@ -264,14 +266,23 @@ def _axis(table: Any) -> ServoAxisParams:
     return build_dataclass(ServoAxisParams, table, "axis")
 
 
+def _arm(table: Any) -> Any:
+    """The [arm] table as ``ArmParams`` (imports MuJoCo: only arm scenarios reach here)."""
+    from ..arm import ArmParams
+
+    return build_dataclass(ArmParams, table, "arm")
+
+
 def _validate(data: dict[str, Any], where: str) -> Scenario:
     for key in data:
         if key not in _TOP_KEYS | _SECTIONS:
             allowed = ", ".join(sorted(_TOP_KEYS | _SECTIONS))
             raise ScenarioError(f"{key}: unknown key (allowed: {allowed})")
-    for key in ("duration", "dt", "axis", "environment", "reference", "controller"):
+    for key in ("duration", "dt", "environment", "reference", "controller"):
         if key not in data:
             raise ScenarioError(f"{where}: missing {key!r}")
+    if ("axis" in data) == ("arm" in data):
+        raise ScenarioError(f"{where}: needs exactly one plant, an [axis] or an [arm]")
     duration = _coerce(data["duration"], float, "duration")
     dt = _coerce(data["dt"], float, "dt")
     if not (math.isfinite(dt) and dt > 0 and math.isfinite(duration) and duration >= dt):
@@ -317,7 +328,8 @@ def _validate(data: dict[str, Any], where: str) -> Scenario:
         units=data.get("units", ""),
         duration=duration,
         dt=dt,
-        axis=_axis(data["axis"]),
+        axis=_axis(data["axis"]) if "axis" in data else None,
+        arm=_arm(data["arm"]) if "arm" in data else None,
         surface=build_dataclass(SurfaceParams, data["environment"], "environment"),
         sensor=build_dataclass(ForceSensorParams, data.get("sensor", {}), "sensor"),
         reference=build_dataclass(Reference, data["reference"], "reference"),

@@ -1,0 +1,71 @@
+"""Inverse kinematics with redundancy resolution: damped least squares plus a null-space task.
+
+``dq = J^+ e + (I - J^+ J) k_n (q_rest - q)`` with ``J^+ = J^T (J J^T + lambda^2 I)^-1``, the
+6-D pose error ``e`` (position, and orientation as a rotation vector), iterated from the
+previous solution (one iteration per control period tracks a smooth target: the error
+left is second order in the target's motion over a period). The null-space term pulls
+the posture (the elbow's swivel about the shoulder-wrist line, for this arm) toward
+``q_rest`` without moving the tool.
+"""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+
+__all__ = ["InverseKinematics"]
+
+
+class InverseKinematics:
+    """IK of one site of a MuJoCo model, on its own ``MjData`` (the simulation's is untouched)."""
+
+    def __init__(
+        self, model: mujoco.MjModel, site: str, *, damping: float = 1e-3, null_gain: float = 0.2
+    ) -> None:
+        self.model = model
+        self.data = mujoco.MjData(model)
+        self.site = model.site(site).id
+        self.damping2 = damping * damping
+        self.null_gain = null_gain
+        self.lower = model.jnt_range[:, 0].copy()
+        self.upper = model.jnt_range[:, 1].copy()
+        self._jac = np.zeros((6, model.nv))
+        self._quat = np.zeros(4)
+        self._target_quat = np.zeros(4)
+        self._err = np.zeros(6)
+        self._local = np.zeros(3)
+
+    def pose(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Site position and rotation matrix at joint angles ``q``."""
+        d = self.data
+        d.qpos[:] = q
+        mujoco.mj_kinematics(self.model, d)
+        return d.site_xpos[self.site].copy(), d.site_xmat[self.site].reshape(3, 3).copy()
+
+    def solve(
+        self,
+        q: np.ndarray,
+        position: np.ndarray,
+        rotation: np.ndarray,
+        q_rest: np.ndarray,
+        iterations: int = 1,
+    ) -> np.ndarray:
+        """Joint angles near ``q`` that put the site at ``position`` with ``rotation``."""
+        m, d, jac = self.model, self.data, self._jac
+        mujoco.mju_mat2Quat(self._target_quat, rotation.ravel())
+        q = q.copy()
+        for _ in range(iterations):
+            d.qpos[:] = q
+            mujoco.mj_kinematics(m, d)
+            mujoco.mj_comPos(m, d)
+            mujoco.mj_jacSite(m, d, jac[:3], jac[3:], self.site)
+            self._err[:3] = position - d.site_xpos[self.site]
+            mujoco.mju_mat2Quat(self._quat, d.site_xmat[self.site])
+            mujoco.mju_subQuat(self._local, self._target_quat, self._quat)  # in the site frame
+            self._err[3:] = d.site_xmat[self.site].reshape(3, 3) @ self._local
+            JJt = jac @ jac.T
+            JJt.flat[::7] += self.damping2
+            null = self.null_gain * (q_rest - q)
+            q += jac.T @ np.linalg.solve(JJt, self._err - jac @ null) + null
+            np.clip(q, self.lower, self.upper, out=q)
+        return q

@@ -1,0 +1,173 @@
+"""The compliant-motion loop on the arm: Cartesian compensation, IK, joint servo, MuJoCo.
+
+The task frame is the world frame with ``y`` the surface normal. Per Section 2's
+decoupling, the normal axis is force-controlled by the scenario's compensator and the
+others are position-controlled: ``X_c = (s_r, y_r +/- y_f, z0)`` with the orientation held.
+Each control period: the wrist sensor's force (tool weight removed) through the sensor
+model to the compensator, ``X_c`` through IK to the joint servo, then ``substeps``
+physics steps, each applying the surface's force (SPEC §6, :class:`compliant.models.Surface`)
+at the tool tip.
+"""
+
+from __future__ import annotations
+
+from operator import attrgetter
+from typing import Any
+
+import mujoco
+import numpy as np
+
+from .._numeric import NonFiniteInputError
+from ..control.base import Compensator
+from ..models import ForceSensor, FreeSpace, ServoAxis, ServoAxisParams, Surface
+from ..sim import Result
+from ..sim.loop import SimulationDivergedError
+from .model import Arm
+
+__all__ = ["simulate_arm"]
+
+
+def simulate_arm(
+    compensator: Compensator,
+    arm: Arm,
+    surface: Surface,
+    sensor: ForceSensor,
+    *,
+    y_r: np.ndarray,
+    s_r: np.ndarray,
+    F_r: np.ndarray | None = None,
+    F_target: np.ndarray | float | None = None,
+    y0: float | None = None,
+    meta: dict[str, Any] | None = None,
+) -> Result:
+    """Run the arm over the samples of ``y_r`` (normal reference) and ``s_r`` (tangent).
+
+    Inputs and outputs in the paper's units (inch, lbf). Returns a :class:`Result` with the
+    columns of :func:`compliant.sim.simulate` plus ``s`` (tangent position), ``s_r``,
+    ``s_error``, ``z``, ``orientation_error`` (degrees) and the joint torques ``tau_1`` ...
+    ``tau_7`` (N m).
+    """
+    dt = compensator.params.dt
+    admittance = compensator.mode == "admittance"
+    if admittance and F_r is None:
+        raise ValueError(f"{type(compensator).__name__} is an admittance compensator: give F_r")
+    if not admittance and F_target is None and "F_m" not in compensator.signal_names:
+        raise ValueError(f"{type(compensator).__name__} has no target force: give F_target")
+    if compensator.inputs not in (("F_r", "F"), ("F",), ("F", "x_r")):
+        raise TypeError(
+            f"{type(compensator).__name__} takes unsupported inputs {compensator.inputs}"
+        )
+    n = len(y_r)
+    t = np.arange(n) * dt
+    x_e = surface.params.x_e
+    z0 = arm.params.z0
+    q_d = arm.start(np.array([s_r[0], x_e if y0 is None else y0, z0]))
+    arm.place_surface(x_e, float(np.mean(s_r)), z0)
+    time_only = not surface.params.strips
+    k_e_sched = np.broadcast_to(surface.stiffness(t, 0.0), (n,)).tolist() if time_only else None
+    compensator.reset()
+    sensor.reset()
+    m, d = arm.model, arm.data
+    step, signals = compensator.step, attrgetter(*compensator.signal_names)
+    sign = 1.0 if admittance else -1.0
+    F_r_list = np.asarray(F_r if F_r is not None else np.zeros(n), dtype=float).tolist()
+    y_r_list, s_r_list = np.asarray(y_r, float).tolist(), np.asarray(s_r, float).tolist()
+    qd_d = np.zeros(m.nv)
+    shaping = None
+    if arm.params.normal_b > 0:  # the normal axis's servo dynamics: model (1) in free space
+        shaping = ServoAxis(
+            ServoAxisParams.from_ab(arm.params.normal_a, arm.params.normal_b, 1.0), FreeSpace(), dt
+        )
+    y_m, v_m = (x_e if y0 is None else y0), 0.0
+    rows, logged, torques = [], [], []
+    k = 0
+    try:
+        for k in range(n):
+            for j in range(arm.substeps):
+                mujoco.mj_step1(m, d)
+                pos, vel = arm.tip_state()
+                if j == 0:
+                    s_now = float(pos[0])
+                    k_e = (
+                        k_e_sched[k]
+                        if k_e_sched is not None
+                        else float(surface.stiffness(t[k], s_now))
+                    )
+                F = surface.force(float(pos[1]), float(vel[1]), k_e)
+                arm.apply_tip_force((0.0, -F, 0.0))
+                if j == 0:
+                    Fm = sensor.measure(float(-arm.measured_force()[1]))
+                    if compensator.inputs == ("F_r", "F"):
+                        x_f = step(F_r_list[k], Fm)
+                    elif compensator.inputs == ("F",):
+                        x_f = step(Fm)
+                    else:
+                        x_f = step(Fm, y_r_list[k] - x_e)
+                    y_c = y_r_list[k] + sign * x_f
+                    if shaping is not None:
+                        y_m, v_m = shaping.advance(y_m, v_m, y_c, 0.0)
+                    else:
+                        y_m = y_c
+                    q_new = arm.solve(np.array([s_r_list[k], y_m, z0]), q_d)
+                    qd_d = (q_new - q_d) / dt
+                    q_d = q_new
+                    rows.append(
+                        (
+                            pos[1],
+                            vel[1],
+                            y_c,
+                            x_f,
+                            F,
+                            Fm,
+                            k_e,
+                            pos[0],
+                            pos[2],
+                            arm.orientation_error(),
+                        )
+                    )
+                    logged.append(signals(compensator.state))
+                    torques.append(arm.joint_torque)
+                arm.servo(q_d, qd_d)
+                mujoco.mj_step2(m, d)
+            if not np.isfinite(d.qacc).all():
+                raise NonFiniteInputError("joint accelerations are not finite")
+    except NonFiniteInputError as exc:
+        raise SimulationDivergedError(
+            f"the arm loop diverged at t = {k * dt:.4f} s ({exc})"
+        ) from None
+    data = np.array(rows, dtype=float)
+    columns: dict[str, np.ndarray] = {
+        "t": t,
+        "x": data[:, 0],
+        "v": data[:, 1],
+        "x_r": np.asarray(y_r, dtype=float),
+    }
+    columns.update(x_c=data[:, 2], x_f=data[:, 3], k_e=data[:, 6], F=data[:, 4], F_meas=data[:, 5])
+    named = dict(
+        zip(compensator.signal_names, np.array(logged, dtype=float).reshape(n, -1).T, strict=True)
+    )
+    if admittance:
+        columns["F_r"] = np.asarray(F_r, dtype=float)
+        columns["F_target"] = columns["F_r"]
+    elif "F_m" in named:
+        columns["F_target"] = named["F_m"]
+    else:
+        columns["F_target"] = np.broadcast_to(np.asarray(F_target, dtype=float), (n,))
+    for name, values in named.items():
+        columns.setdefault(name, values)
+    columns.update(
+        s=data[:, 7], s_r=np.asarray(s_r, dtype=float), z=data[:, 8], orientation_error=data[:, 9]
+    )
+    columns["s_error"] = columns["s"] - columns["s_r"]
+    tau = np.array(torques)
+    for i in range(tau.shape[1]):
+        columns[f"tau_{i + 1}"] = tau[:, i]
+    info = {
+        "controller": type(compensator).__name__,
+        "mode": compensator.mode,
+        "dt": dt,
+        "plant": "arm",
+        "torque_limits": arm.torque_limit.tolist(),
+        "peak_torque_ratio": float(np.max(np.abs(tau) / arm.torque_limit)),
+    }
+    return Result(columns, {**info, **(meta or {})})

@@ -1,0 +1,172 @@
+"""The 7-DOF arm: its MJCF, the stiff joint servo, the wrist sensor and the tool-tip force.
+
+MuJoCo works in SI; this module converts to and from the paper's inch and pound-force
+through :mod:`compliant.arm.units` only.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from importlib import resources
+
+import mujoco
+import numpy as np
+
+from .._numeric import check_params
+from .kinematics import InverseKinematics
+from .units import IN, LBF
+
+__all__ = ["Arm", "ArmParams"]
+
+#: A rest posture: elbow out, tool horizontal along +y (used for the null-space task).
+REST_POSTURE = (0.0, 0.35, 0.0, 1.55, 0.0, -0.35, 0.0)
+
+
+@dataclass(frozen=True, slots=True)
+class ArmParams:
+    """The arm's position controller and start (units: rad/s, s, inch).
+
+    ``omega``, ``zeta``: bandwidth and damping ratio of the computed-torque joint servo;
+    ``normal_a``, ``normal_b``: if non-zero, the commanded normal coordinate passes through
+    the second-order servo model (1) in free space, ``y_m'' + a y_m' + b (y_m - y_c) = 0``,
+    before the stiff servo tracks it: a position controller whose normal axis has the
+    dynamics that Section 6.1 identified on the paper's arm (``a = 10``);
+    ``physics_dt``: MuJoCo's step (the control period must be a whole multiple of it);
+    ``z0``: height of the tool tip, held during the task; ``ik_damping``, ``null_gain``:
+    damped least squares; ``posture``: the null-space rest posture (rad).
+    """
+
+    omega: float = 150.0
+    zeta: float = 1.0
+    normal_a: float = 0.0
+    normal_b: float = 0.0
+    physics_dt: float = 0.0005
+    z0: float = 40.0
+    ik_damping: float = 1e-3
+    null_gain: float = 0.2
+    posture: tuple[float, float, float, float, float, float, float] = field(default=REST_POSTURE)
+
+    def __post_init__(self) -> None:
+        check_params(
+            self,
+            positive=("omega", "zeta", "physics_dt", "ik_damping"),
+            nonnegative=("null_gain", "normal_a", "normal_b"),
+        )
+        if (self.normal_a > 0) != (self.normal_b > 0):
+            raise ValueError("ArmParams.normal_a and normal_b must both be > 0, or both 0")
+        if len(self.posture) != 7 or not all(math.isfinite(v) for v in self.posture):
+            raise ValueError(f"ArmParams.posture must be 7 finite angles, got {self.posture!r}")
+
+
+class Arm:
+    """The simulated arm: model, data, joint servo, IK, wrist sensor and tip force.
+
+    The task frame is the world frame: ``y`` is the surface normal (positive into the
+    surface), ``x`` the tangent direction, ``z`` up.
+    """
+
+    def __init__(self, params: ArmParams, control_dt: float) -> None:
+        xml = resources.files("compliant.arm").joinpath("k1607.xml").read_text()
+        self.model = m = mujoco.MjModel.from_xml_string(xml)
+        m.opt.timestep = params.physics_dt
+        ratio = control_dt / params.physics_dt
+        if abs(ratio - round(ratio)) > 1e-9 or round(ratio) < 1:
+            raise ValueError(
+                f"control period {control_dt} is not a multiple of physics_dt {params.physics_dt}"
+            )
+        self.substeps = round(ratio)
+        self.params = params
+        self.data = mujoco.MjData(m)
+        self.tip = m.site("tip").id
+        self.ft = m.site("ft").id
+        self.tool = m.body("tool").id
+        self.surface_body = m.body("surface").mocapid[0]
+        self.gear = m.actuator_gear[:, 0].copy()
+        self.torque_limit = self.gear * m.actuator_ctrlrange[:, 1]
+        self.tool_weight = np.array([0.0, 0.0, m.body_mass[self.tool] * -m.opt.gravity[2]])
+        self.kp, self.kd = params.omega**2, 2.0 * params.zeta * params.omega
+        self.ik = InverseKinematics(m, "tip", damping=params.ik_damping, null_gain=params.null_gain)
+        self.posture = np.array(params.posture)
+        self.rotation = np.array(
+            [[1.0, 0.0, 0.0], [0.0, 0.0, 1.0], [0.0, -1.0, 0.0]]
+        )  # tool z = +y
+        self._accel = np.zeros(m.nv)
+        self._jacp = np.zeros((3, m.nv))
+
+    def solve(
+        self, position_in: np.ndarray, q_guess: np.ndarray, iterations: int = 1
+    ) -> np.ndarray:
+        """Joint angles for a tip position in inches (orientation held: tool along +y)."""
+        return self.ik.solve(
+            q_guess, np.asarray(position_in) * IN, self.rotation, self.posture, iterations
+        )
+
+    def start(self, position_in: np.ndarray) -> np.ndarray:
+        """Put the arm at rest with its tip at ``position_in``; returns the joint angles."""
+        q = self.solve(position_in, self.posture, iterations=200)
+        d = self.data
+        mujoco.mj_resetData(self.model, d)
+        d.qpos[:] = q
+        mujoco.mj_forward(self.model, d)
+        d.act[:] = np.clip(
+            d.qfrc_bias / self.gear,
+            -self.model.actuator_ctrlrange[:, 1],
+            self.model.actuator_ctrlrange[:, 1],
+        )
+        return q
+
+    def place_surface(self, y_e_in: float, s_in: float, z_in: float) -> None:
+        """Draw the reaction surface at ``y = y_e`` (drawing only: no MuJoCo contact)."""
+        self.data.mocap_pos[self.surface_body] = [s_in * IN, y_e_in * IN + 0.02, z_in * IN]
+
+    def tip_state(self) -> tuple[np.ndarray, np.ndarray]:
+        """Tip position (in) and velocity (in/s); needs ``mj_step1`` (or forward) first."""
+        m, d = self.model, self.data
+        mujoco.mj_jacSite(m, d, self._jacp, None, self.tip)
+        return d.site_xpos[self.tip] / IN, (self._jacp @ d.qvel) / IN
+
+    def apply_tip_force(self, force_lbf: tuple[float, float, float] | np.ndarray) -> None:
+        """An external force (lbf, world frame) at the tool tip, as a wrench at the tool's COM."""
+        d = self.data
+        f = np.asarray(force_lbf) * LBF
+        r = d.site_xpos[self.tip] - d.xipos[self.tool]
+        d.xfrc_applied[self.tool, :3] = f
+        d.xfrc_applied[self.tool, 3:] = (
+            r[1] * f[2] - r[2] * f[1],
+            r[2] * f[0] - r[0] * f[2],
+            r[0] * f[1] - r[1] * f[0],
+        )
+
+    def measured_force(self) -> np.ndarray:
+        """External force on the tool (lbf, world frame) from the wrist F/T sensor.
+
+        The sensor reports the force of the wrist on the tool in its own frame; the
+        external force is minus that, rotated to the world, with the tool's weight removed.
+        """
+        d = self.data
+        R = d.site_xmat[self.ft].reshape(3, 3)
+        return -(R @ d.sensordata[:3] - self.tool_weight) / LBF
+
+    def servo(self, q_d: np.ndarray, qd_d: np.ndarray) -> None:
+        """Computed-torque joint servo with gravity, bias and viscous-friction compensation.
+
+        ``tau = M (k_p (q_d - q) + k_d (q_d' - q')) + bias + damping q'``; dry friction is
+        not compensated (stiction), torques saturate at the motors' limits.
+        """
+        m, d = self.model, self.data
+        e = self.kp * (q_d - d.qpos) + self.kd * (qd_d - d.qvel)
+        mujoco.mj_mulM(m, d, self._accel, e)
+        tau = self._accel + d.qfrc_bias + m.dof_damping * d.qvel
+        d.ctrl[:] = tau / self.gear
+
+    def orientation_error(self) -> float:
+        """Angle (degrees) between the tool's orientation and the held one."""
+        R = self.data.site_xmat[self.tip].reshape(3, 3)
+        cos = (float(np.sum(R * self.rotation)) - 1.0) / 2.0
+        return math.degrees(math.acos(min(1.0, max(-1.0, cos))))
+
+    @property
+    def joint_torque(self) -> np.ndarray:
+        """Motor torques at the joints (N m), after the drives' lag and saturation."""
+        return self.data.qfrc_actuator.copy()
