@@ -33,7 +33,7 @@
   <worldbody>
     <light pos="0 -1.5 3" dir="0 0.4 -1"/>
     <geom name="floor" type="plane" size="3 3 0.1" material="floor"/>
-    <body name="base" pos="0 -1.4 0">
+    <body name="base" pos="0 -1.8 0">
       <geom type="cylinder" size="0.22 0.15" pos="0 0 0.15" mass="80" rgba="0.3 0.3 0.35 1"/>
       <body name="link1" pos="0 0 0.30">
         <joint name="j1" axis="0 0 1" range="-2.96 2.96" armature="3.0" frictionloss="15" damping="20"/>

@@ -20,7 +20,7 @@ class InverseKinematics:
     """IK of one site of a MuJoCo model, on its own ``MjData`` (the simulation's is untouched)."""
 
     def __init__(
-        self, model: mujoco.MjModel, site: str, *, damping: float = 1e-3, null_gain: float = 0.2
+        self, model: mujoco.MjModel, site: str, *, damping: float = 1e-3, null_gain: float = 0.002
     ) -> None:
         self.model = model
         self.data = mujoco.MjData(model)
@@ -49,8 +49,14 @@ class InverseKinematics:
         rotation: np.ndarray,
         q_rest: np.ndarray,
         iterations: int = 1,
+        null_gain: float | None = None,
     ) -> np.ndarray:
-        """Joint angles near ``q`` that put the site at ``position`` with ``rotation``."""
+        """Joint angles near ``q`` that put the site at ``position`` with ``rotation``.
+
+        ``null_gain``: the fraction of the posture error removed per iteration (default:
+        the constructor's, small, so that the posture moves slowly during a task).
+        """
+        k_null = self.null_gain if null_gain is None else null_gain
         m, d, jac = self.model, self.data, self._jac
         mujoco.mju_mat2Quat(self._target_quat, rotation.ravel())
         q = q.copy()
@@ -65,7 +71,7 @@ class InverseKinematics:
             self._err[3:] = d.site_xmat[self.site].reshape(3, 3) @ self._local
             JJt = jac @ jac.T
             JJt.flat[::7] += self.damping2
-            null = self.null_gain * (q_rest - q)
+            null = k_null * (q_rest - q)
             q += jac.T @ np.linalg.solve(JJt, self._err - jac @ null) + null
             np.clip(q, self.lower, self.upper, out=q)
         return q

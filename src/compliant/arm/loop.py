@@ -108,7 +108,7 @@ def simulate_arm(
                         y_m, v_m = shaping.advance(y_m, v_m, y_c, 0.0)
                     else:
                         y_m = y_c
-                    q_new = arm.solve(np.array([s_r_list[k], y_m, z0]), q_d)
+                    q_new = arm.reference(np.array([s_r_list[k], y_m, z0]), q_d, dt)
                     qd_d = (q_new - q_d) / dt
                     q_d = q_new
                     rows.append(

@@ -32,25 +32,28 @@ class ArmParams:
     the second-order servo model (1) in free space, ``y_m'' + a y_m' + b (y_m - y_c) = 0``,
     before the stiff servo tracks it: a position controller whose normal axis has the
     dynamics that Section 6.1 identified on the paper's arm (``a = 10``);
+    ``joint_speed``: the most the joint references move, rad/s (a step in the command is
+    followed at that speed rather than saturating the drives);
     ``physics_dt``: MuJoCo's step (the control period must be a whole multiple of it);
     ``z0``: height of the tool tip, held during the task; ``ik_damping``, ``null_gain``:
     damped least squares; ``posture``: the null-space rest posture (rad).
     """
 
-    omega: float = 150.0
+    omega: float = 250.0
     zeta: float = 1.0
+    joint_speed: float = 0.3
     normal_a: float = 0.0
     normal_b: float = 0.0
     physics_dt: float = 0.0005
     z0: float = 40.0
     ik_damping: float = 1e-3
-    null_gain: float = 0.2
+    null_gain: float = 0.002
     posture: tuple[float, float, float, float, float, float, float] = field(default=REST_POSTURE)
 
     def __post_init__(self) -> None:
         check_params(
             self,
-            positive=("omega", "zeta", "physics_dt", "ik_damping"),
+            positive=("omega", "zeta", "joint_speed", "physics_dt", "ik_damping"),
             nonnegative=("null_gain", "normal_a", "normal_b"),
         )
         if (self.normal_a > 0) != (self.normal_b > 0):
@@ -102,9 +105,24 @@ class Arm:
             q_guess, np.asarray(position_in) * IN, self.rotation, self.posture, iterations
         )
 
+    def reference(self, position_in: np.ndarray, q_d: np.ndarray, dt: float) -> np.ndarray:
+        """The next joint reference toward the IK solution, no joint faster than ``joint_speed``.
+
+        A longer step is scaled down as a whole, so that the joints stay coordinated and the
+        tool keeps to its Cartesian path.
+        """
+        delta = self.solve(position_in, q_d) - q_d
+        largest = float(np.max(np.abs(delta)))
+        limit = self.params.joint_speed * dt
+        return q_d + (delta if largest <= limit else delta * (limit / largest))
+
     def start(self, position_in: np.ndarray) -> np.ndarray:
         """Put the arm at rest with its tip at ``position_in``; returns the joint angles."""
-        q = self.solve(position_in, self.posture, iterations=200)
+        target = np.asarray(position_in, dtype=float) * IN
+        q = self.ik.solve(self.posture, target, self.rotation, self.posture, 400, null_gain=0.1)
+        q = self.ik.solve(q, target, self.rotation, self.posture, 50, null_gain=0.0)
+        if np.linalg.norm(self.ik.pose(q)[0] - target) / IN > 1e-3:
+            raise ValueError(f"the arm cannot reach {tuple(position_in)} in with the tool along +y")
         d = self.data
         mujoco.mj_resetData(self.model, d)
         d.qpos[:] = q
