@@ -228,3 +228,29 @@ def test_analysis_user_errors_exit_2_with_one_line(args, message):
     assert proc.returncode == 2
     lines = proc.stderr.strip().splitlines()
     assert len(lines) == 1 and message in lines[0], proc.stderr
+
+
+def test_reproduce_writes_every_figure_and_the_claims(tmp_path):
+    result = invoke("reproduce", "--out", str(tmp_path))
+    assert result.exit_code == 0, result.output
+    for name in ("fig16a", "fig16b", "fig17a", "fig17b"):
+        for suffix in ("", "-arm"):
+            assert (tmp_path / f"{name}{suffix}.png").stat().st_size > 10_000
+    for name in (
+        "adaptive-pid.png",
+        "arm-tracking.png",
+        "paper-6.1-arm-torques.png",
+        "paper-6.2-arm-torques.png",
+    ):
+        assert (tmp_path / name).stat().st_size > 10_000
+    report = json.loads((tmp_path / "claims.json").read_text())
+    assert len(report["claims"]) == 24
+    assert {c["section"] for c in report["claims"]} == {"6.1", "6.2", "6.1 arm", "6.2 arm"}
+    for plant in ("one-axis", "arm"):
+        fit = report["identification"][plant]
+        assert fit["a"] == pytest.approx(10.0, rel=0.05)
+        assert fit["forward_gain"] == pytest.approx(100.0, rel=0.02)
+    if report["picture"] == "arm.png rendered":
+        assert (tmp_path / "arm.png").stat().st_size > 10_000
+    else:
+        assert report["picture"].startswith("arm.png not rendered:")

@@ -122,6 +122,12 @@ def reproduce_command(out: Path) -> None:
     console.print(table)
     rms = ", ".join(f"k_e = {k}: {v:.3f} lb" for k, v in report["adaptive_pid_rms"].items())
     console.print(f"adaptive PID, RMS of e - e_m: {rms}")
+    for plant, fit in report["identification"].items():
+        console.print(
+            f"open-loop identification (Section 6.1), {plant}: a = {fit['a']:.3f}, "
+            f"forward gain b k_e/b' = {fit['forward_gain']:.2f} lb/in (paper: 10, 100)"
+        )
+    console.print(report["picture"])
     console.print(f"figures and data in {out}/")
 
 

@@ -15,6 +15,9 @@
 <mujoco model="k1607">
   <compiler angle="radian" autolimits="true"/>
   <option timestep="0.0005" integrator="implicitfast" gravity="0 0 -9.81"/>
+  <visual>
+    <global offwidth="1280" offheight="960"/>
+  </visual>
 
   <default>
     <joint damping="5" limited="true"/>

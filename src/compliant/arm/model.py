@@ -131,7 +131,8 @@ class Arm:
             d.qfrc_bias / self.gear,
             -self.model.actuator_ctrlrange[:, 1],
             self.model.actuator_ctrlrange[:, 1],
-        )
+        )  # the drives start holding the arm against gravity
+        mujoco.mj_forward(self.model, d)
         return q
 
     def place_surface(self, y_e_in: float, s_in: float, z_in: float) -> None:

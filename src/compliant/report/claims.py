@@ -45,7 +45,9 @@ def recovery_time(result: Result, t0: float, band: float, t1: float = np.inf) ->
     return float(t[last + 1] - t0) if last + 1 < len(t) and t[last + 1] < t1 else float("inf")
 
 
-def claims_6_1(result: Result, k_p0: float, t_change: float = 2.5) -> list[Claim]:
+def claims_6_1(
+    result: Result, k_p0: float, t_change: float = 2.5, section: str = "6.1"
+) -> list[Claim]:
     """Section 6.1 (adaptive PI admittance) against the run of ``paper-6.1``."""
     t, F, k_p = result.t, result["F"], result["k_p"]
     settle = recovery_time(result, 1.0, 0.5, t_change)
@@ -56,35 +58,35 @@ def claims_6_1(result: Result, k_p0: float, t_change: float = 2.5) -> list[Claim
     back = recovery_time(result, t_change, 0.5)
     return [
         Claim(
-            "6.1",
+            section,
             "F reaches the 10 lb setpoint by about 1 s",
             "steady state by 1 s",
             f"within 0.5 lb from t = {1.0 + settle:.2f} s",
             settle <= 0.25,
         ),
         Claim(
-            "6.1",
+            section,
             "F dips when k_e drops at 2.5 s",
             "perturbed at 2.5 s",
             f"F = {dip:.2f} lb at 2.5 s",
             dip < 9.0,
         ),
         Claim(
-            "6.1",
+            section,
             "F recovers to 10 lb by integral action",
             "settles again at 10 lb",
             f"within 0.5 lb {back:.2f} s after the drop; F(5) = {F[-1]:.3f} lb",
             back <= 1.5 and abs(F[-1] - 10.0) <= 0.3,
         ),
         Claim(
-            "6.1",
+            section,
             "k_p rises during the transients",
             "k_p increases while e is large",
             f"max k_p / k_p0 = {kp_rise:.2f} after the drop",
             kp_rise > 1.5,
         ),
         Claim(
-            "6.1",
+            section,
             "k_p returns to k_p0 in the steady state",
             "returns to k_p0",
             f"k_p({t_end:g}) / k_p0 = {kp_end:.4f}",
@@ -94,7 +96,11 @@ def claims_6_1(result: Result, k_p0: float, t_change: float = 2.5) -> list[Claim
 
 
 def claims_6_2(
-    result: Result, axis: ServoAxisParams, params: Any, t_change: float = 2.5
+    result: Result,
+    axis: ServoAxisParams,
+    params: Any,
+    t_change: float = 2.5,
+    section: str = "6.2",
 ) -> list[Claim]:
     """Section 6.2 (MRAC adaptive compliance) against the run of ``paper-6.2``."""
     t, F, F_m = result.t, result["F"], result["F_target"]
@@ -114,49 +120,49 @@ def claims_6_2(
 
     return [
         Claim(
-            "6.2",
+            section,
             "F tracks F_m after 5 tau_m = 1 s",
             "F tracks F_m exactly for t > 1",
             f"RMS(F - F_m) = {rms:.3f} lb over [1, 2.5) s",
             rms <= 0.5,
         ),
         Claim(
-            "6.2",
+            section,
             "F settles at k_m y_r = 10 lb",
             "F_ss = 10 lb",
             f"F({t_change - 0.1:g}) = {F_pre:.3f} lb",
             abs(F_pre - 10.0) <= 0.5,
         ),
         Claim(
-            "6.2",
+            section,
             "after the drop F is restored to F_m in about 1.5 s",
             "1.5 s",
             f"within 0.5 lb of F_m {back:.2f} s after the drop; F(5) = {F[-1]:.3f} lb",
             back <= 2.0 and abs(F[-1] - 10.0) <= 0.5,
         ),
         Claim(
-            "6.2",
+            section,
             f"beta settles near 0.01 on k_e = {k1:g}",
             "beta_ss = 0.01",
             f"beta = {b1:.5f}, (47) gives {s1:.5f}",
             abs(b1 / s1 - 1.0) <= 0.1,
         ),
         Claim(
-            "6.2",
+            section,
             f"beta settles near -0.02 on k_e = {k2:g}",
             "beta_ss = -0.02",
             f"beta = {b2:.5f}, (47) gives {s2:.5f}",
             abs(b2 / s2 - 1.0) <= 0.1,
         ),
         Claim(
-            "6.2",
+            section,
             "apparent stiffness k_ap = k_m = 50 lb/in on both surfaces",
             "50 and 50",
             f"{apparent(b1, k1):.1f} and {apparent(b2, k2):.1f} lb/in (45)",
             all(abs(apparent(b, k) / k_m - 1.0) <= 0.1 for b, k in ((b1, k1), (b2, k2))),
         ),
         Claim(
-            "6.2",
+            section,
             "alpha barely moves",
             "varies very slightly",
             f"max |alpha/alpha(0) - 1| = {alpha_dev:.2f}",

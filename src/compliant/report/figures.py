@@ -18,10 +18,13 @@ from ..sim.result import GAIN_SIGNALS
 __all__ = [
     "plot_adaptive_pid",
     "plot_force",
+    "plot_force_compare",
     "plot_gains",
     "plot_root_locus",
     "plot_run",
     "plot_sampled_limit",
+    "plot_torques",
+    "plot_tracking",
     "stiffness_changes",
 ]
 
@@ -224,4 +227,54 @@ def plot_sampled_limit(
     ax.set_title(title, fontsize=10)
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=8)
+    return _save(fig, path)
+
+
+def plot_force_compare(
+    axis: Result, arm: Result, path: str | Path, *, title: str, target_label: str
+) -> Path:
+    """Contact force on the one-axis model and on the arm, against the same target."""
+    fig, ax = plt.subplots(figsize=(7.0, 3.6))
+    ax.plot(arm.t, arm["F_target"], color="tab:orange", linestyle="--", label=target_label)
+    ax.plot(axis.t, axis["F"], color="tab:blue", alpha=0.7, label="$F$, one-axis model")
+    ax.plot(arm.t, arm["F"], color="k", linewidth=1.2, label="$F$, 7-DOF arm")
+    _mark_changes(ax, arm)
+    ax.set_xlabel("time (s)")
+    ax.set_ylabel("force (lb)")
+    ax.set_title(title, fontsize=10)
+    ax.grid(True, alpha=0.3)
+    ax.legend(loc="lower right", fontsize=8)
+    return _save(fig, path)
+
+
+def plot_tracking(results: dict[str, Result], path: str | Path, *, title: str) -> Path:
+    """Tangent tracking error (in) and orientation error (degrees) of arm runs."""
+    fig, (ax, ax_o) = plt.subplots(2, 1, figsize=(7.0, 4.8), sharex=True)
+    for name, r in results.items():
+        ax.plot(r.t, r["s_error"], label=name)
+        ax_o.plot(r.t, r["orientation_error"], label=name)
+    ax.set_ylabel("tangent error $x - x_r$ (in)")
+    ax_o.set_ylabel("orientation error (deg)")
+    ax_o.set_xlabel("time (s)")
+    ax.set_title(title, fontsize=10)
+    for a in (ax, ax_o):
+        a.grid(True, alpha=0.3)
+        a.legend(fontsize=8)
+    return _save(fig, path)
+
+
+def plot_torques(result: Result, limits: Sequence[float], path: str | Path, *, title: str) -> Path:
+    """Each joint's torque as a fraction of its limit (the dashed lines at +/-1)."""
+    fig, ax = plt.subplots(figsize=(7.0, 3.8))
+    for i, limit in enumerate(limits):
+        ax.plot(result.t, result[f"tau_{i + 1}"] / limit, label=f"joint {i + 1} ({limit:g} N m)")
+    ax.axhline(1.0, color="tab:red", linestyle="--", linewidth=1.0)
+    ax.axhline(-1.0, color="tab:red", linestyle="--", linewidth=1.0)
+    _mark_changes(ax, result)
+    ax.set_ylim(-1.1, 1.1)
+    ax.set_xlabel("time (s)")
+    ax.set_ylabel("torque / limit")
+    ax.set_title(title, fontsize=10)
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=7, ncol=4, loc="lower center")
     return _save(fig, path)
