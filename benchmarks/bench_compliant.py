@@ -1,4 +1,5 @@
-"""Benchmark: one compensator step, and one paper-6.2 run against scipy's dlsim.
+"""Benchmark: one compensator step, one paper-6.2 run against scipy's dlsim, and the
+real-time factor of paper-6.2-arm (MuJoCo, one core).
 
 Run ``python benchmarks/bench_compliant.py``. Everything is measured side by side in one
 process, best of several repeats, so the ratios are what to read on a noisy machine.
@@ -77,6 +78,13 @@ def main() -> None:
     print(f"| {label} | {t_run * 1e3:.1f} | {t_run / t_dlsim:.2f} |")
     print(f"| its figure (plot_run, PNG) | {t_fig * 1e3:.1f} | {t_fig / t_dlsim:.2f} |")
     print(f"\nper control period in the run: {t_run / n * 1e6:.2f} µs")
+    arm = load("paper-6.2-arm")
+    t_arm = best(lambda: run(arm), number=1, repeat=3)
+    simulated = arm.duration
+    print(
+        f"\npaper-6.2-arm ({simulated:g} s simulated, MuJoCo at {arm.arm.physics_dt * 1e3:g} ms): "
+        f"{t_arm:.3f} s wall, real-time factor {simulated / t_arm:.1f}"
+    )
 
 
 if __name__ == "__main__":
