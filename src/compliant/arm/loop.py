@@ -1,8 +1,9 @@
 """The compliant-motion loop on the arm: Cartesian compensation, IK, joint servo, MuJoCo.
 
 The task frame is the world frame with ``y`` the surface normal. Per Section 2's
-decoupling, the normal axis is force-controlled by the scenario's compensator and the
-others are position-controlled: ``X_c = (s_r, y_r +/- y_f, z0)`` with the orientation held.
+decoupling (:class:`compliant.control.cartesian.CartesianCompliance`), the normal axis is
+force-controlled by the scenario's compensator and the others are position-controlled:
+``X_c = (s_r, y_r +/- y_f, z0)`` with the orientation held.
 Each control period: the wrist sensor's force (tool weight removed) through the sensor
 model to the compensator, ``X_c`` through IK to the joint servo, then ``substeps``
 physics steps, each applying the surface's force (SPEC §6, :class:`compliant.models.Surface`)
@@ -19,6 +20,7 @@ import numpy as np
 
 from .._numeric import NonFiniteInputError
 from ..control.base import Compensator
+from ..control.cartesian import CartesianCompliance
 from ..models import ForceSensor, FreeSpace, ServoAxis, ServoAxisParams, Surface
 from ..sim import Result
 from ..sim.loop import SimulationDivergedError
@@ -53,10 +55,6 @@ def simulate_arm(
         raise ValueError(f"{type(compensator).__name__} is an admittance compensator: give F_r")
     if not admittance and F_target is None and "F_m" not in compensator.signal_names:
         raise ValueError(f"{type(compensator).__name__} has no target force: give F_target")
-    if compensator.inputs not in (("F_r", "F"), ("F",), ("F", "x_r")):
-        raise TypeError(
-            f"{type(compensator).__name__} takes unsupported inputs {compensator.inputs}"
-        )
     n = len(y_r)
     t = np.arange(n) * dt
     x_e = surface.params.x_e
@@ -68,8 +66,9 @@ def simulate_arm(
     compensator.reset()
     sensor.reset()
     m, d = arm.model, arm.data
-    step, signals = compensator.step, attrgetter(*compensator.signal_names)
-    sign = 1.0 if admittance else -1.0
+    cartesian = CartesianCompliance({"y": compensator})  # Section 2: y force-controlled
+    signals = attrgetter(*compensator.signal_names)
+    F_r_task, pen = np.zeros(3), np.zeros(3)
     F_r_list = np.asarray(F_r if F_r is not None else np.zeros(n), dtype=float).tolist()
     y_r_list, s_r_list = np.asarray(y_r, float).tolist(), np.asarray(s_r, float).tolist()
     qd_d = np.zeros(m.nv)
@@ -96,14 +95,11 @@ def simulate_arm(
                 F = surface.force(float(pos[1]), float(vel[1]), k_e)
                 arm.apply_tip_force((0.0, -F, 0.0))
                 if j == 0:
-                    Fm = sensor.measure(float(-arm.measured_force()[1]))
-                    if compensator.inputs == ("F_r", "F"):
-                        x_f = step(F_r_list[k], Fm)
-                    elif compensator.inputs == ("F",):
-                        x_f = step(Fm)
-                    else:
-                        x_f = step(Fm, y_r_list[k] - x_e)
-                    y_c = y_r_list[k] + sign * x_f
+                    F_task = -arm.measured_force()  # compressive force, task (world) axes
+                    F_task[1] = Fm = sensor.measure(float(F_task[1]))
+                    F_r_task[1], pen[1] = F_r_list[k], y_r_list[k] - x_e
+                    y_c = y_r_list[k] + cartesian.step(F_task, F_r=F_r_task, x_r=pen)[1]
+                    x_f = compensator.state.x_f
                     if shaping is not None:
                         y_m, v_m = shaping.advance(y_m, v_m, y_c, 0.0)
                     else:

@@ -1,0 +1,49 @@
+"""Section 2's decoupling: one compensator per task axis."""
+
+import numpy as np
+import pytest
+
+from compliant.control import (
+    AdaptivePI,
+    AdaptivePIParams,
+    Lag,
+    LagParams,
+    MRACompliance,
+    MRACParams,
+)
+from compliant.control.cartesian import CartesianCompliance
+from compliant.control.registry import COMPENSATORS
+
+DT = 1e-3
+
+
+def test_each_axis_runs_its_own_compensator_with_its_own_sign():
+    pi = AdaptivePI(AdaptivePIParams(DT, 0.004, 0.1, 1e-4))
+    lag = Lag(LagParams(DT, 0.05, 1.0))
+    mrac = MRACompliance(MRACParams(dt=DT, **COMPENSATORS["mrac"].example))
+    cart = CartesianCompliance({"z": mrac, "x": pi, "y": lag})
+    twins = (AdaptivePI(pi.params), Lag(lag.params), MRACompliance(mrac.params))
+    rng = np.random.default_rng(3)
+    for _ in range(50):
+        F = rng.uniform(0, 20, 3)
+        offset = cart.step(F, F_r=np.array([10.0, 0.0, 0.0]), x_r=np.array([0.0, 0.0, 0.2]))
+        expected = [twins[0].step(10.0, F[0]), -twins[1].step(F[1]), -twins[2].step(F[2], 0.2)]
+        np.testing.assert_array_equal(offset, expected)
+    assert set(cart.signals) >= {"x.k_p", "y.x_f", "z.beta"}
+
+
+def test_unselected_axes_follow_their_reference():
+    cart = CartesianCompliance({"y": Lag(LagParams(DT, 0.05, 1.0))})
+    assert cart.selection == (False, True, False)
+    offset = cart.step(np.array([5.0, 5.0, 5.0]))
+    assert offset[0] == 0.0 and offset[2] == 0.0 and offset[1] < 0.0
+
+
+def test_bad_selections_are_refused():
+    with pytest.raises(ValueError, match="axes must be some of"):
+        CartesianCompliance({"w": Lag(LagParams(DT, 0.05, 1.0))})
+    with pytest.raises(ValueError, match="axes must be some of"):
+        CartesianCompliance({})
+    cart = CartesianCompliance({"x": AdaptivePI(AdaptivePIParams(DT, 0.004, 0.1, 1e-4))})
+    with pytest.raises(ValueError, match="the x axis needs F_r"):
+        cart.step(np.zeros(3))
