@@ -3,7 +3,8 @@
 Admittance (explicit force control, Section 4): :class:`PID`, :class:`AdaptivePI`,
 :class:`AdaptivePID`, :class:`AdaptivePIDVelocity`. Compliance (implicit force control,
 Section 5): :class:`Lag`, :func:`damping_control`, :class:`LagFeedforward`,
-:class:`Impedance`, :class:`StabilityBeta`, :class:`MRACompliance`.
+:class:`Impedance`, :class:`StabilityBeta`, :class:`MRACompliance`. Cartesian use
+(Section 2): :class:`CartesianCompliance`.
 """
 
 from .adaptive_compliance import MRACompliance, MRACParams, StabilityBeta, StabilityBetaParams
@@ -16,6 +17,7 @@ from .adaptive_pid import (
 )
 from .admittance import PID, AdaptivePI, AdaptivePIParams, PIDParams
 from .base import Compensator
+from .cartesian import CartesianCompliance
 from .compliance import (
     Impedance,
     ImpedanceParams,
@@ -34,6 +36,7 @@ __all__ = [
     "AdaptivePIDVelocity",
     "AdaptivePIDVelocityParams",
     "AdaptivePIParams",
+    "CartesianCompliance",
     "Compensator",
     "Impedance",
     "ImpedanceParams",
