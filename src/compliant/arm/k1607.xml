@@ -72,6 +72,11 @@
         </body>
       </body>
     </body>
+    <!-- an object of the world model for proximity control (drawn only; its fictitious force
+         comes from compliant.models.VirtualSurface), parked out of the way -->
+    <body name="object" mocap="true" pos="0 5 0">
+      <geom name="object" type="sphere" size="0.1" rgba="0.2 0.5 0.9 0.6" mass="0.1"/>
+    </body>
     <!-- the reaction surface of Section 6 (drawn only; its force comes from compliant.models) -->
     <body name="surface" mocap="true" pos="0 0 0">
       <geom name="surface" type="box" size="0.4 0.02 0.4" material="wall" mass="0.1"/>

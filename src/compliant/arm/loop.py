@@ -25,6 +25,7 @@ from ..models import ForceSensor, FreeSpace, ServoAxis, ServoAxisParams, Surface
 from ..sim import Result
 from ..sim.loop import SimulationDivergedError
 from .model import Arm
+from .units import IN
 
 __all__ = ["simulate_arm"]
 
@@ -40,6 +41,7 @@ def simulate_arm(
     F_r: np.ndarray | None = None,
     F_target: np.ndarray | float | None = None,
     y0: float | None = None,
+    probe: Any = None,
     meta: dict[str, Any] | None = None,
 ) -> Result:
     """Run the arm over the samples of ``y_r`` (normal reference) and ``s_r`` (tangent).
@@ -47,7 +49,9 @@ def simulate_arm(
     Inputs and outputs in the paper's units (inch, lbf). Returns a :class:`Result` with the
     columns of :func:`compliant.sim.simulate` plus ``s`` (tangent position), ``s_r``,
     ``s_error``, ``z``, ``orientation_error`` (degrees) and the joint torques ``tau_1`` ...
-    ``tau_7`` (N m).
+    ``tau_7`` (N m). With a ``probe`` (proximity control) no contact force acts: the probe
+    turns the tip's position into the virtual force, and its record adds columns; an
+    object ``attach``-ed to a mocap body is moved by its ``motion`` and read back from it.
     """
     dt = compensator.params.dt
     admittance = compensator.mode == "admittance"
@@ -79,6 +83,10 @@ def simulate_arm(
         )
     y_m, v_m = (x_e if y0 is None else y0), 0.0
     rows, logged, torques = [], [], []
+    extras: list[dict[str, Any]] = []
+    carrier = _carrier(arm, probe)
+    if probe is not None:
+        probe.reset()
     k = 0
     try:
         for k in range(n):
@@ -92,11 +100,20 @@ def simulate_arm(
                         if k_e_sched is not None
                         else float(surface.stiffness(t[k], s_now))
                     )
-                F = surface.force(float(pos[1]), float(vel[1]), k_e)
-                arm.apply_tip_force((0.0, -F, 0.0))
+                if probe is None:
+                    F = surface.force(float(pos[1]), float(vel[1]), k_e)
+                    arm.apply_tip_force((0.0, -F, 0.0))
                 if j == 0:
-                    F_task = -arm.measured_force()  # compressive force, task (world) axes
-                    F_task[1] = Fm = sensor.measure(float(F_task[1]))
+                    if probe is None:
+                        F_task = -arm.measured_force()  # compressive force, task (world) axes
+                        F_task[1] = Fm = sensor.measure(float(F_task[1]))
+                    else:
+                        if carrier is not None:
+                            probe.center = carrier(t[k])
+                        F, record = probe.sense(t[k], pos)
+                        F_task = np.array([0.0, F, 0.0])
+                        Fm = F
+                        extras.append(record)
                     F_r_task[1], pen[1] = F_r_list[k], y_r_list[k] - x_e
                     y_c = y_r_list[k] + cartesian.step(F_task, F_r=F_r_task, x_r=pen)[1]
                     x_f = compensator.state.x_f
@@ -155,6 +172,9 @@ def simulate_arm(
         s=data[:, 7], s_r=np.asarray(s_r, dtype=float), z=data[:, 8], orientation_error=data[:, 9]
     )
     columns["s_error"] = columns["s"] - columns["s_r"]
+    if probe is not None:
+        for name in probe.columns:
+            columns[name] = np.array([r[name] for r in extras], dtype=float)
     tau = np.array(torques)
     for i in range(tau.shape[1]):
         columns[f"tau_{i + 1}"] = tau[:, i]
@@ -167,3 +187,29 @@ def simulate_arm(
         "peak_torque_ratio": float(np.max(np.abs(tau) / arm.torque_limit)),
     }
     return Result(columns, {**info, **(meta or {})})
+
+
+def _carrier(arm: Arm, probe: Any) -> Any:
+    """For an object attached to a mocap body: a function of ``t`` that moves the body along
+    the object's motion and returns where the body is (inch)."""
+    surface = getattr(probe, "surface", None)
+    if surface is None or not surface.params.attach:
+        return None
+    m, d = arm.model, arm.data
+    try:
+        body = m.body(surface.params.attach)
+    except KeyError:
+        raise ValueError(
+            f"proximity.object.attach: no body {surface.params.attach!r} in the arm model"
+        ) from None
+    mocap = int(body.mocapid[0])
+    if surface.params.shape == "sphere":
+        m.geom_size[m.body_geomadr[body.id], 0] = surface.params.radius * IN
+
+    def carry(t: float) -> np.ndarray:
+        if mocap >= 0:
+            d.mocap_pos[mocap] = (surface.center + surface.offset(t)) * IN
+            mujoco.mj_kinematics(m, d)
+        return d.xpos[body.id] / IN
+
+    return carry

@@ -2,15 +2,35 @@
 
 from .axis import ServoAxis, ServoAxisParams
 from .environment import FreeSpace, Surface, SurfaceParams, series_stiffness
+from .proximity import (
+    MM_PER_IN,
+    ProfileParams,
+    ProfileProbe,
+    ProximityReading,
+    ProximitySensor,
+    ProximitySensorParams,
+    VirtualSurface,
+    VirtualSurfaceParams,
+    WorldModelProbe,
+)
 from .sensor import ForceSensor, ForceSensorParams
 
 __all__ = [
+    "MM_PER_IN",
     "ForceSensor",
     "ForceSensorParams",
     "FreeSpace",
+    "ProfileParams",
+    "ProfileProbe",
+    "ProximityReading",
+    "ProximitySensor",
+    "ProximitySensorParams",
     "ServoAxis",
     "ServoAxisParams",
     "Surface",
     "SurfaceParams",
+    "VirtualSurface",
+    "VirtualSurfaceParams",
+    "WorldModelProbe",
     "series_stiffness",
 ]

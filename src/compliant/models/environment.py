@@ -103,3 +103,6 @@ class FreeSpace(Surface):
 
     def coefficients(self, x: float, v: float, k_e: float) -> tuple[float, float]:
         return 0.0, 0.0
+
+    def stiffness(self, t: Any, s: Any = 0.0) -> Any:
+        return np.zeros(np.broadcast(np.asarray(t), np.asarray(s)).shape)

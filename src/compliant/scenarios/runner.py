@@ -10,7 +10,17 @@ import numpy as np
 from ..control.adaptive_compliance import TargetModel
 from ..control.base import Compensator
 from ..control.registry import COMPENSATORS
-from ..models import ForceSensor, ServoAxis, Surface
+from ..control.shaping import CollisionAvoidance
+from ..models import (
+    ForceSensor,
+    FreeSpace,
+    ProfileProbe,
+    ProximitySensor,
+    ServoAxis,
+    Surface,
+    VirtualSurface,
+    WorldModelProbe,
+)
 from ..sim import Result, simulate
 from .schema import Scenario, with_value
 
@@ -47,6 +57,15 @@ def signals(scenario: Scenario) -> dict[str, np.ndarray]:
     return out
 
 
+def _probe(scenario: Scenario) -> Any:
+    """The virtual-force source of a proximity scenario (Section 3)."""
+    prox = scenario.proximity
+    assert prox is not None
+    if prox.mode == "follow":
+        return ProfileProbe(prox.profile, ProximitySensor(prox.sensor), prox.distance_target)
+    return WorldModelProbe(VirtualSurface(prox.object), prox.F_T)
+
+
 def run(scenario: Scenario) -> Result:
     """Simulate the scenario once (ignoring any sweep), on the axis or on the arm."""
     compensator = build_compensator(scenario)
@@ -57,7 +76,16 @@ def run(scenario: Scenario) -> Result:
         tg = scenario.target
         model = TargetModel(tg.tau_m, tg.k_m, tg.k_d, tg.k_s, scenario.dt)
         F_target = model.response(sig["x_r"] - scenario.surface.x_e)
-    meta = {"scenario": scenario.name, "controller_type": scenario.controller_type}
+    meta: dict[str, Any] = {"scenario": scenario.name, "controller_type": scenario.controller_type}
+    probe = None
+    if scenario.proximity is not None:
+        probe = _probe(scenario)
+        meta["proximity"] = scenario.proximity.mode
+        if scenario.proximity.mode == "follow":
+            sig["F_r"] = np.full_like(sig["t"], probe.F_r)
+        else:
+            compensator = CollisionAvoidance(compensator, scenario.proximity.F_T)
+            sig["F_r"] = np.full_like(sig["t"], scenario.proximity.F_T)
     if scenario.arm is not None:
         from ..arm import Arm
         from ..arm.loop import simulate_arm
@@ -72,19 +100,21 @@ def run(scenario: Scenario) -> Result:
             F_r=sig.get("F_r"),
             F_target=F_target,
             y0=scenario.reference.x0,
+            probe=probe,
             meta=meta,
         )
     assert scenario.axis is not None
-    axis = ServoAxis(scenario.axis, Surface(scenario.surface), scenario.dt)
+    surface = FreeSpace() if probe is not None else Surface(scenario.surface)
     return simulate(
         compensator,
-        axis,
+        ServoAxis(scenario.axis, surface, scenario.dt),
         sensor,
         x_r=sig["x_r"],
         F_r=sig.get("F_r"),
         F_target=F_target,
         s=sig["s"],
         x0=scenario.reference.x0,
+        probe=probe,
         meta=meta,
     )
 

@@ -18,9 +18,17 @@ from pathlib import Path
 from typing import Any
 
 from ..control.registry import COMPENSATORS
-from ..models import ForceSensorParams, ServoAxisParams, SurfaceParams
+from ..models import (
+    ForceSensorParams,
+    ProfileParams,
+    ProximitySensorParams,
+    ServoAxisParams,
+    SurfaceParams,
+    VirtualSurfaceParams,
+)
 
 __all__ = [
+    "Proximity",
     "Reference",
     "Scenario",
     "ScenarioError",
@@ -94,6 +102,55 @@ class Target:
 
 
 @dataclass(frozen=True)
+class Proximity:
+    """Proximity control (Section 3): follow a profile at a distance (9), or avoid an object (8).
+
+    ``follow``: a proximity sensor (``sensor``) on the end-effector keeps
+    ``distance_target`` (mm) from ``profile``. ``avoid``: the fictitious surface of
+    ``object`` pushes with force ``F_v``, kept below ``F_T``.
+    """
+
+    mode: str
+    distance_target: float
+    F_T: float
+    sensor: ProximitySensorParams
+    profile: ProfileParams
+    object: VirtualSurfaceParams
+
+
+def _proximity(table: Any) -> Proximity:
+    if not isinstance(table, dict):
+        raise ScenarioError(f"proximity: expected a table, got {table!r}")
+    allowed = {"mode", "distance_target", "F_T", "sensor", "profile", "object"}
+    for key in table:
+        if key not in allowed:
+            raise ScenarioError(
+                f"proximity.{key}: unknown key (allowed: {', '.join(sorted(allowed))})"
+            )
+    mode = table.get("mode")
+    if mode not in ("follow", "avoid"):
+        raise ScenarioError(f"proximity.mode: expected 'follow' or 'avoid', got {mode!r}")
+    distance = _coerce(table.get("distance_target", 350.0), float, "proximity.distance_target")
+    F_T = _coerce(table.get("F_T", 1.0), float, "proximity.F_T")
+    sensor = build_dataclass(ProximitySensorParams, table.get("sensor", {}), "proximity.sensor")
+    if mode == "follow" and not sensor.d_near < distance < sensor.d_far:
+        raise ScenarioError(
+            f"proximity.distance_target: {distance} mm is outside the sensor's range "
+            f"{sensor.d_near}-{sensor.d_far} mm"
+        )
+    if not (math.isfinite(F_T) and F_T > 0):
+        raise ScenarioError(f"proximity.F_T: must be finite and > 0, got {F_T!r}")
+    return Proximity(
+        mode,
+        distance,
+        F_T,
+        sensor,
+        build_dataclass(ProfileParams, table.get("profile", {}), "proximity.profile"),
+        build_dataclass(VirtualSurfaceParams, table.get("object", {}), "proximity.object"),
+    )
+
+
+@dataclass(frozen=True)
 class Scenario:
     """A validated scenario; ``data`` is the merged TOML table it was built from."""
 
@@ -111,6 +168,7 @@ class Scenario:
     controller: dict[str, Any]
     setpoint: Setpoint | None
     target: Target | None
+    proximity: Proximity | None
     sweep: tuple[str, tuple[Any, ...]] | None
     data: dict[str, Any]
 
@@ -124,6 +182,7 @@ _TOP_KEYS = {"name", "description", "units", "duration", "dt"}
 _SECTIONS = {
     "axis",
     "arm",
+    "proximity",
     "environment",
     "sensor",
     "reference",
@@ -278,7 +337,9 @@ def _validate(data: dict[str, Any], where: str) -> Scenario:
         if key not in _TOP_KEYS | _SECTIONS:
             allowed = ", ".join(sorted(_TOP_KEYS | _SECTIONS))
             raise ScenarioError(f"{key}: unknown key (allowed: {allowed})")
-    for key in ("duration", "dt", "environment", "reference", "controller"):
+    proximity = _proximity(data["proximity"]) if "proximity" in data else None
+    required = ("duration", "dt", "reference", "controller")
+    for key in required if proximity else (*required, "environment"):
         if key not in data:
             raise ScenarioError(f"{where}: missing {key!r}")
     if ("axis" in data) == ("arm" in data):
@@ -300,7 +361,11 @@ def _validate(data: dict[str, Any], where: str) -> Scenario:
         build_dataclass(Setpoint, data["setpoint"], "setpoint") if "setpoint" in data else None
     )
     target = build_dataclass(Target, data["target"], "target") if "target" in data else None
-    if mode == "admittance" and setpoint is None:
+    if proximity is not None and mode != "admittance":
+        raise ScenarioError(
+            f"controller.type {kind!r}: proximity control needs an admittance compensator"
+        )
+    if mode == "admittance" and setpoint is None and proximity is None:
         raise ScenarioError(f"controller.type {kind!r} is explicit force control: add a [setpoint]")
     if mode == "compliance" and setpoint is not None:
         raise ScenarioError(
@@ -330,13 +395,14 @@ def _validate(data: dict[str, Any], where: str) -> Scenario:
         dt=dt,
         axis=_axis(data["axis"]) if "axis" in data else None,
         arm=_arm(data["arm"]) if "arm" in data else None,
-        surface=build_dataclass(SurfaceParams, data["environment"], "environment"),
+        surface=build_dataclass(SurfaceParams, data.get("environment", {}), "environment"),
         sensor=build_dataclass(ForceSensorParams, data.get("sensor", {}), "sensor"),
         reference=build_dataclass(Reference, data["reference"], "reference"),
         controller_type=kind,
         controller=controller,
         setpoint=setpoint,
         target=target,
+        proximity=proximity,
         sweep=sweep,
         data=data,
     )

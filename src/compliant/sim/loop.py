@@ -42,6 +42,7 @@ def simulate(
     F_target: np.ndarray | float | None = None,
     s: np.ndarray | float = 0.0,
     x0: float | None = None,
+    probe: Any = None,
     meta: dict[str, Any] | None = None,
 ) -> Result:
     """Run the loop over the samples of ``x_r`` (one per control period ``axis.dt``).
@@ -50,7 +51,11 @@ def simulate(
     - ``F_r``: force setpoint, required in admittance mode (it is also ``F_target``);
     - ``F_target``: the target force for a compliance run (MRAC records its own ``F_m``);
     - ``s``: tangent position at each sample (for stiffness that varies along the surface);
-    - ``x0``: initial position, at rest (default: on the surface, ``x_e``).
+    - ``x0``: initial position, at rest (default: on the surface, ``x_e``);
+    - ``probe``: for proximity control, the source of the virtual force instead of the
+      surface and force sensor (:class:`compliant.models.ProfileProbe` or
+      :class:`compliant.models.WorldModelProbe`); it sees the end-effector at
+      ``(s, x, 0)`` in the task frame, and its record adds columns.
 
     The compensator's ``dt`` must equal the axis period. Returns a :class:`Result` with
     columns ``t, x, v, x_r, x_c, x_f, k_e, F, F_meas, F_target`` and the compensator's
@@ -83,6 +88,10 @@ def simulate(
     signals = attrgetter(*compensator.signal_names)
     compensator.reset()
     sensor.reset()
+    s_list = np.broadcast_to(np.asarray(s, dtype=float), (n,)).tolist()
+    extras: list[dict[str, Any]] = []
+    if probe is not None:
+        probe.reset()
     axis.events = 0
     x, v = (x_e if x0 is None else float(x0)), 0.0
     rows: list[tuple[float, ...]] = []
@@ -91,8 +100,13 @@ def simulate(
     try:
         for k in range(n):
             kek, xr = k_e[k], x_r_list[k]
-            F = force(x, v, kek)
-            Fm = measure(F)
+            if probe is None:
+                F = force(x, v, kek)
+                Fm = measure(F)
+            else:
+                F, record = probe.sense(k * dt, (s_list[k], x, 0.0))
+                Fm = F
+                extras.append(record)
             if signature == 0:
                 x_f = step(F_r_list[k], Fm)
             elif signature == 1:
@@ -123,6 +137,10 @@ def simulate(
         columns["F_target"] = np.broadcast_to(np.asarray(F_target, dtype=float), (n,))
     for name, values in named.items():
         columns.setdefault(name, values)
+    if probe is not None:
+        columns["s"] = np.asarray(s_list)
+        for name in probe.columns:
+            columns[name] = np.array([r[name] for r in extras], dtype=float)
     info = {"controller": type(compensator).__name__, "mode": compensator.mode, "dt": dt}
     info["rk4_periods"] = axis.events
     return Result(columns, {**info, **(meta or {})})
