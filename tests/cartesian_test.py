@@ -47,3 +47,12 @@ def test_bad_selections_are_refused():
     cart = CartesianCompliance({"x": AdaptivePI(AdaptivePIParams(DT, 0.004, 0.1, 1e-4))})
     with pytest.raises(ValueError, match="the x axis needs F_r"):
         cart.step(np.zeros(3))
+
+
+def test_an_avoidance_axis_keeps_the_admittance_sign():
+    from compliant.control import PID, PIDParams
+    from compliant.control.shaping import CollisionAvoidance
+
+    cart = CartesianCompliance({"y": CollisionAvoidance(PID(PIDParams(DT, 0.5, 0.0)), F_T=5.0)})
+    offset = cart.step(np.array([0.0, 8.0, 0.0]))
+    assert offset[1] == pytest.approx(0.5 * (5.0 - 8.0))  # x_c = x_r + x_f: away from the object

@@ -9,6 +9,7 @@ from __future__ import annotations
 import functools
 import json
 import sys
+import textwrap
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -91,10 +92,31 @@ def run_command(scenario: str, out: Path, overrides: tuple[str, ...], plot: bool
     if plot:
         for case in cases:
             suffix = "" if key is None else f"-{key.split('.')[-1]}={case.value:g}"
-            title = f"{loaded.name}{suffix}: {loaded.description}"
+            title = textwrap.fill(f"{loaded.name}{suffix}: {loaded.description}", 90)
             draw = functools.partial(plot_run, case.result, title=title)
             write_atomic(folder / f"figure{suffix}.png", draw)
+            if loaded.proximity is not None:
+                _write_proximity_figure(
+                    folder / f"proximity{suffix}.png", case.result, loaded, title
+                )
     click.echo(f"wrote {folder}/timeseries.csv and summary.json")
+
+
+def _write_proximity_figure(path: Path, result: Any, scenario: Any, title: str) -> None:
+    """Path against the surface, distance or clearance, and the virtual force."""
+    from .models import MM_PER_IN
+    from .report.figures import plot_proximity
+    from .report.outputs import write_atomic
+
+    if scenario.proximity.mode == "follow":
+        surface, fictitious = result["x"] + result["distance"] / MM_PER_IN, None
+    else:
+        surface = result["x"] + result["clearance"]
+        fictitious = surface - scenario.proximity.object.margin
+    draw = functools.partial(
+        plot_proximity, result, title=title, surface=surface, fictitious=fictitious
+    )
+    write_atomic(path, draw)
 
 
 @cli.command("reproduce")

@@ -68,13 +68,14 @@ class CartesianCompliance:
             if c.inputs == ("F_r", "F"):
                 if F_r is None:
                     raise ValueError(f"CartesianCompliance: the {axis} axis needs F_r")
-                offset[i] = c.step(F_r[i], F[i])
+                x_f = c.step(F_r[i], F[i])
             elif c.inputs == ("F",):
-                offset[i] = -c.step(F[i])
+                x_f = c.step(F[i])
             else:
                 if x_r is None:
                     raise ValueError(f"CartesianCompliance: the {axis} axis needs x_r")
-                offset[i] = -c.step(F[i], x_r[i])
+                x_f = c.step(F[i], x_r[i])
+            offset[i] = x_f if c.mode == "admittance" else -x_f
         return offset.copy()
 
     @property

@@ -42,10 +42,10 @@ class CollisionAvoidance(Compensator):
         self.inner = compensator
         self.F_T = F_T
         self.params = compensator.params
-        self.signal_names = compensator.signal_names
+        self.signal_names = compensator.signal_names  # type: ignore[misc]
 
     @property
-    def state(self) -> Any:  # type: ignore[override]
+    def state(self) -> Any:
         return self.inner.state
 
     def reset(self, state: Any = None) -> None:

@@ -20,6 +20,7 @@ __all__ = [
     "plot_force",
     "plot_force_compare",
     "plot_gains",
+    "plot_proximity",
     "plot_root_locus",
     "plot_run",
     "plot_sampled_limit",
@@ -277,4 +278,66 @@ def plot_torques(result: Result, limits: Sequence[float], path: str | Path, *, t
     ax.set_title(title, fontsize=10)
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=7, ncol=4, loc="lower center")
+    return _save(fig, path)
+
+
+def plot_proximity(
+    result: Result,
+    path: str | Path,
+    *,
+    title: str,
+    surface: np.ndarray,
+    fictitious: np.ndarray | None = None,
+) -> Path:
+    """Proximity control: the path against the surface, distance or clearance, ``F_v``.
+
+    ``surface``: the sensed surface's (follow) or the object's real surface's (avoid)
+    position along the normal at each sample; ``fictitious``: the fictitious surface's.
+    """
+    follow = "distance" in result.columns
+    fig, axes = plt.subplots(3, 1, figsize=(7.0, 7.4), sharex=not follow)
+    ax_path, ax_gap, ax_force = axes
+    if follow:
+        ax_path.plot(result["s"], surface, color="tab:brown", lw=2, label="surface")
+        ax_path.plot(result["s"], result["x"], color="tab:blue", label="end-effector")
+        ax_path.set_xlabel("tangent position x (in)")
+        ax_gap.plot(result.t, result["distance"], color="tab:blue", label="distance")
+        ax_gap.plot(result.t, result["distance_target"], "--", color="tab:orange", label="target")
+        blind = result["in_range"] < 0.5
+        if blind.any():
+            ax_gap.fill_between(
+                result.t,
+                0,
+                1,
+                where=blind,
+                color="tab:red",
+                alpha=0.15,
+                transform=ax_gap.get_xaxis_transform(),
+                label="sensor blind",
+            )
+        ax_gap.set_ylabel("distance (mm)")
+        ax_force.plot(result.t, result["F_v"], color="tab:green", label="$F_v$ (sensor current)")
+        ax_force.plot(result.t, result["F_target"], "--", color="tab:orange", label="$F_r$")
+        ax_force.set_ylabel("virtual force (mA)")
+    else:
+        ax_path.plot(result.t, surface, color="tab:brown", lw=2, label="object's surface")
+        if fictitious is not None:
+            ax_path.plot(result.t, fictitious, ":", color="tab:brown", label="fictitious surface")
+        ax_path.plot(result.t, result["x"], color="tab:blue", label="end-effector")
+        ax_path.plot(result.t, result["x_r"], "--", color="0.4", label="reference")
+        ax_path.set_xlabel("time (s)")
+        ax_gap.plot(
+            result.t, result["clearance"], color="tab:blue", label="clearance to the object"
+        )
+        ax_gap.axhline(0.0, color="tab:red", lw=0.8)
+        ax_gap.set_ylabel("clearance (in)")
+        ax_force.plot(result.t, result["F_v"], color="tab:green", label="$F_v$ (fictitious force)")
+        ax_force.plot(result.t, result["F_T"], "--", color="tab:orange", label="$F_T$ (threshold)")
+        ax_force.set_ylabel("virtual force (lb)")
+    ax_path.set_ylabel("normal position y (in)")
+    ax_path.set_title(title, fontsize=10)
+    for ax in axes:
+        ax.grid(True, alpha=0.3)
+        ax.legend(fontsize=8, loc="best")
+    ax_force.set_xlabel("time (s)")
     return _save(fig, path)
