@@ -23,7 +23,7 @@ from ..control.base import Compensator
 from ..control.cartesian import CartesianCompliance
 from ..models import ForceSensor, FreeSpace, ServoAxis, ServoAxisParams, Surface
 from ..sim import Result
-from ..sim.loop import SimulationDivergedError
+from ..sim.loop import SimulationDivergedError, check_targets, target_columns
 from .model import Arm
 from .units import IN
 
@@ -54,11 +54,7 @@ def simulate_arm(
     object ``attach``-ed to a mocap body is moved by its ``motion`` and read back from it.
     """
     dt = compensator.params.dt
-    admittance = compensator.mode == "admittance"
-    if admittance and F_r is None:
-        raise ValueError(f"{type(compensator).__name__} is an admittance compensator: give F_r")
-    if not admittance and F_target is None and "F_m" not in compensator.signal_names:
-        raise ValueError(f"{type(compensator).__name__} has no target force: give F_target")
+    check_targets(compensator, F_r, F_target)
     n = len(y_r)
     t = np.arange(n) * dt
     x_e = surface.params.x_e
@@ -156,18 +152,7 @@ def simulate_arm(
         "x_r": np.asarray(y_r, dtype=float),
     }
     columns.update(x_c=data[:, 2], x_f=data[:, 3], k_e=data[:, 6], F=data[:, 4], F_meas=data[:, 5])
-    named = dict(
-        zip(compensator.signal_names, np.array(logged, dtype=float).reshape(n, -1).T, strict=True)
-    )
-    if admittance:
-        columns["F_r"] = np.asarray(F_r, dtype=float)
-        columns["F_target"] = columns["F_r"]
-    elif "F_m" in named:
-        columns["F_target"] = named["F_m"]
-    else:
-        columns["F_target"] = np.broadcast_to(np.asarray(F_target, dtype=float), (n,))
-    for name, values in named.items():
-        columns.setdefault(name, values)
+    columns.update(target_columns(compensator, logged, F_r, F_target, n))
     columns.update(
         s=data[:, 7], s_r=np.asarray(s_r, dtype=float), z=data[:, 8], orientation_error=data[:, 9]
     )

@@ -18,7 +18,6 @@ from ..sim.result import GAIN_SIGNALS
 __all__ = [
     "plot_adaptive_pid",
     "plot_force",
-    "plot_force_compare",
     "plot_gains",
     "plot_proximity",
     "plot_root_locus",
@@ -68,11 +67,24 @@ def _save(fig: Any, path: str | Path) -> Path:
     return path
 
 
-def plot_force(result: Result, path: str | Path, *, title: str, target_label: str) -> Path:
-    """Contact force ``F`` against its setpoint or target, stiffness changes marked."""
+def plot_force(
+    result: Result,
+    path: str | Path,
+    *,
+    title: str,
+    target_label: str,
+    label: str = "$F$ (contact force)",
+    others: Sequence[tuple[str, Result]] = (),
+) -> Path:
+    """Contact force ``F`` against its setpoint or target, stiffness changes marked.
+
+    ``others``: ``(label, run)`` pairs drawn beneath, e.g. the one-axis curve under the arm's.
+    """
     fig, ax = plt.subplots(figsize=(7.0, 3.6))
     ax.plot(result.t, result["F_target"], color="tab:orange", linestyle="--", label=target_label)
-    ax.plot(result.t, result["F"], color="tab:blue", label="$F$ (contact force)")
+    for other_label, other in others:
+        ax.plot(other.t, other["F"], color="tab:blue", alpha=0.7, label=other_label)
+    ax.plot(result.t, result["F"], color="k" if others else "tab:blue", label=label)
     _mark_changes(ax, result)
     ax.set_xlabel("time (s)")
     ax.set_ylabel("force (lb)")
@@ -228,23 +240,6 @@ def plot_sampled_limit(
     ax.set_title(title, fontsize=10)
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=8)
-    return _save(fig, path)
-
-
-def plot_force_compare(
-    axis: Result, arm: Result, path: str | Path, *, title: str, target_label: str
-) -> Path:
-    """Contact force on the one-axis model and on the arm, against the same target."""
-    fig, ax = plt.subplots(figsize=(7.0, 3.6))
-    ax.plot(arm.t, arm["F_target"], color="tab:orange", linestyle="--", label=target_label)
-    ax.plot(axis.t, axis["F"], color="tab:blue", alpha=0.7, label="$F$, one-axis model")
-    ax.plot(arm.t, arm["F"], color="k", linewidth=1.2, label="$F$, 7-DOF arm")
-    _mark_changes(ax, arm)
-    ax.set_xlabel("time (s)")
-    ax.set_ylabel("force (lb)")
-    ax.set_title(title, fontsize=10)
-    ax.grid(True, alpha=0.3)
-    ax.legend(loc="lower right", fontsize=8)
     return _save(fig, path)
 
 

@@ -16,7 +16,6 @@ from .claims import Claim, beta_star, claims_6_1, claims_6_2
 from .figures import (
     plot_adaptive_pid,
     plot_force,
-    plot_force_compare,
     plot_gains,
     plot_torques,
     plot_tracking,
@@ -116,24 +115,25 @@ def _arm_figures(
 ) -> str:
     """Figures 16-17 from the arm beside the one-axis curves; tracking, torques, a picture."""
     params = build_compensator(s62).params
-    _figure(
-        out,
-        "fig16a-arm.png",
-        plot_force_compare,
-        runs["paper-6.1"],
-        runs["paper-6.1-arm"],
-        title="Figure 16a on the 7-DOF arm: adaptive PI admittance (71)",
-        target_label="$F_r$ (setpoint)",
-    )
-    _figure(
-        out,
-        "fig17a-arm.png",
-        plot_force_compare,
-        runs["paper-6.2"],
-        runs["paper-6.2-arm"],
-        title="Figure 17a on the 7-DOF arm: MRAC adaptive compliance (67)-(70)",
-        target_label="$F_m$ (target model (72))",
-    )
+    for fig, study, law, target in (
+        ("fig16a-arm.png", "paper-6.1", "adaptive PI admittance (71)", "$F_r$ (setpoint)"),
+        (
+            "fig17a-arm.png",
+            "paper-6.2",
+            "MRAC adaptive compliance (67)-(70)",
+            "$F_m$ (target (72))",
+        ),
+    ):
+        _figure(
+            out,
+            fig,
+            plot_force,
+            runs[f"{study}-arm"],
+            title=f"Figure {fig[3:6]} on the 7-DOF arm: {law}",
+            target_label=target,
+            label="$F$, 7-DOF arm",
+            others=[("$F$, one-axis model", runs[study])],
+        )
     _figure(
         out,
         "fig16b-arm.png",

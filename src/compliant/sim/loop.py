@@ -17,7 +17,7 @@ from ..control.base import Compensator
 from ..models import ForceSensor, ServoAxis
 from .result import Result
 
-__all__ = ["SimulationDivergedError", "simulate"]
+__all__ = ["SimulationDivergedError", "check_targets", "simulate", "target_columns"]
 
 
 class SimulationDivergedError(RuntimeError):
@@ -30,6 +30,36 @@ _SIGNATURES = {
     ("F",): 2,
     ("F", "x_r"): 3,
 }
+
+
+def check_targets(compensator: Compensator, F_r: Any, F_target: Any) -> None:
+    """Refuse a run with no force to judge: admittance needs ``F_r``, compliance a target."""
+    if compensator.mode == "admittance" and F_r is None:
+        raise ValueError(f"{type(compensator).__name__} is an admittance compensator: give F_r")
+    if (
+        compensator.mode != "admittance"
+        and F_target is None
+        and "F_m" not in compensator.signal_names
+    ):
+        raise ValueError(f"{type(compensator).__name__} has no target force: give F_target")
+
+
+def target_columns(
+    compensator: Compensator, logged: list[Any], F_r: Any, F_target: Any, n: int
+) -> dict[str, np.ndarray]:
+    """``F_r``/``F_target`` and the compensator's logged signals, as columns of a run."""
+    sig = np.array(logged, dtype=float).reshape(n, -1)
+    named = dict(zip(compensator.signal_names, sig.T, strict=True))
+    columns: dict[str, np.ndarray] = {}
+    if compensator.mode == "admittance":
+        columns["F_r"] = columns["F_target"] = np.asarray(F_r, dtype=float)
+    elif "F_m" in named:
+        columns["F_target"] = named["F_m"]
+    else:
+        columns["F_target"] = np.broadcast_to(np.asarray(F_target, dtype=float), (n,))
+    for name, values in named.items():
+        columns.setdefault(name, values)
+    return columns
 
 
 def simulate(
@@ -71,11 +101,8 @@ def simulate(
         raise TypeError(
             f"{type(compensator).__name__} takes unsupported inputs {compensator.inputs}"
         )
+    check_targets(compensator, F_r, F_target)
     admittance = compensator.mode == "admittance"
-    if admittance and F_r is None:
-        raise ValueError(f"{type(compensator).__name__} is an admittance compensator: give F_r")
-    if not admittance and F_target is None and "F_m" not in compensator.signal_names:
-        raise ValueError(f"{type(compensator).__name__} has no target force: give F_target")
     n = len(x_r)
     t = np.arange(n) * dt
     surface = axis.surface
@@ -126,17 +153,7 @@ def simulate(
     columns.update(
         x_c=data[:, 2], x_f=data[:, 3], k_e=np.asarray(k_e), F=data[:, 4], F_meas=data[:, 5]
     )
-    sig = np.array(logged, dtype=float).reshape(n, -1)
-    named = dict(zip(compensator.signal_names, sig.T, strict=True))
-    if admittance:
-        columns["F_r"] = np.asarray(F_r, dtype=float)
-        columns["F_target"] = columns["F_r"]
-    elif "F_m" in named:
-        columns["F_target"] = named["F_m"]
-    else:
-        columns["F_target"] = np.broadcast_to(np.asarray(F_target, dtype=float), (n,))
-    for name, values in named.items():
-        columns.setdefault(name, values)
+    columns.update(target_columns(compensator, logged, F_r, F_target, n))
     if probe is not None:
         columns["s"] = np.asarray(s_list)
         for name in probe.columns:
