@@ -23,7 +23,7 @@ from ..control.base import Compensator
 from ..control.cartesian import CartesianCompliance
 from ..models import ForceSensor, FreeSpace, ServoAxis, ServoAxisParams, Surface
 from ..sim import Result
-from ..sim.loop import SimulationDivergedError, check_targets, target_columns
+from ..sim.loop import SimulationDivergedError, add_target_columns, check_targets
 from .model import Arm
 from .units import IN
 
@@ -152,7 +152,7 @@ def simulate_arm(
         "x_r": np.asarray(y_r, dtype=float),
     }
     columns.update(x_c=data[:, 2], x_f=data[:, 3], k_e=data[:, 6], F=data[:, 4], F_meas=data[:, 5])
-    columns.update(target_columns(compensator, logged, F_r, F_target, n))
+    add_target_columns(columns, compensator, logged, F_r, F_target, n)
     columns.update(
         s=data[:, 7], s_r=np.asarray(s_r, dtype=float), z=data[:, 8], orientation_error=data[:, 9]
     )

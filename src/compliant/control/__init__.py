@@ -27,6 +27,8 @@ from .compliance import (
     LagParams,
     damping_control,
 )
+from .shaping import CollisionAvoidance
+from .supervisor import Fault, Supervisor, SupervisorParams
 
 __all__ = [
     "PID",
@@ -37,7 +39,9 @@ __all__ = [
     "AdaptivePIDVelocityParams",
     "AdaptivePIParams",
     "CartesianCompliance",
+    "CollisionAvoidance",
     "Compensator",
+    "Fault",
     "Impedance",
     "ImpedanceParams",
     "Lag",
@@ -49,6 +53,8 @@ __all__ = [
     "PIDParams",
     "StabilityBeta",
     "StabilityBetaParams",
+    "Supervisor",
+    "SupervisorParams",
     "damping_control",
     "lyapunov_weights",
 ]

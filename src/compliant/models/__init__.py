@@ -2,6 +2,7 @@
 
 from .axis import ServoAxis, ServoAxisParams
 from .environment import FreeSpace, Surface, SurfaceParams, series_stiffness
+from .faults import FaultInjector, FaultParams
 from .proximity import (
     MM_PER_IN,
     ProfileParams,
@@ -17,6 +18,8 @@ from .sensor import ForceSensor, ForceSensorParams
 
 __all__ = [
     "MM_PER_IN",
+    "FaultInjector",
+    "FaultParams",
     "ForceSensor",
     "ForceSensorParams",
     "FreeSpace",

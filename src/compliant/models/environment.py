@@ -42,6 +42,8 @@ class SurfaceParams:
     - ``strips``: ``((s_min, s_max, k_en), ...)``: two or more materials side by side; where
       the tangent position ``s`` lies in ``[s_min, s_max)`` the stiffness is that strip's
       (the first match wins; a strip overrides the time schedule).
+    - ``absent``: ``((t0, t1), ...)``: the surface is removed over ``[t0, t1)`` (contact
+      loss) and restored after (re-contact).
     """
 
     x_e: float = 0.0
@@ -50,6 +52,7 @@ class SurfaceParams:
     c_e: float = 0.0
     changes: tuple[tuple[float, float], ...] = ()
     strips: tuple[tuple[float, float, float], ...] = ()
+    absent: tuple[tuple[float, float], ...] = ()
 
     def __post_init__(self) -> None:
         check_params(self, positive=("k_en", "k_sn"), nonnegative=("c_e",), allow_inf=("k_sn",))
@@ -58,6 +61,9 @@ class SurfaceParams:
                 raise ValueError(
                     f"SurfaceParams.changes[{i}] must be (t, k_en > 0), got {change!r}"
                 )
+        for i, window in enumerate(self.absent):
+            if len(window) != 2 or not window[0] <= window[1]:
+                raise ValueError(f"SurfaceParams.absent[{i}] must be (t0 <= t1), got {window!r}")
         for i, strip in enumerate(self.strips):
             if len(strip) != 3 or np.isnan(strip).any() or not strip[0] < strip[1] or strip[2] <= 0:
                 raise ValueError(
@@ -81,11 +87,17 @@ class Surface:
         s = np.broadcast_to(np.asarray(s, dtype=float), k_en.shape)
         for s_min, s_max, k in reversed(p.strips):
             k_en = np.where((s >= s_min) & (s < s_max), k, k_en)
-        return series_stiffness(k_en, p.k_sn)
+        k_e = series_stiffness(k_en, p.k_sn)
+        for t0, t1 in p.absent:
+            k_e = np.where((t >= t0) & (t < t1), 0.0, k_e)
+        return as_number(k_e)
 
     def coefficients(self, x: float, v: float, k_e: float) -> tuple[float, float]:
-        """``(k, c)`` of the regime at ``(x, v)``: the force is ``k (x - x_e) + c v``."""
-        if x <= self.params.x_e:
+        """``(k, c)`` of the regime at ``(x, v)``: the force is ``k (x - x_e) + c v``.
+
+        ``k_e = 0`` is no surface (``absent``): no spring and no damper.
+        """
+        if x <= self.params.x_e or k_e == 0.0:
             return 0.0, 0.0
         return (k_e, self.params.c_e) if v > 0.0 else (k_e, 0.0)
 

@@ -11,7 +11,9 @@ from ..control.adaptive_compliance import TargetModel
 from ..control.base import Compensator
 from ..control.registry import COMPENSATORS
 from ..control.shaping import CollisionAvoidance
+from ..control.supervisor import Supervisor, SupervisorParams
 from ..models import (
+    FaultInjector,
     ForceSensor,
     FreeSpace,
     ProfileProbe,
@@ -22,7 +24,7 @@ from ..models import (
     WorldModelProbe,
 )
 from ..sim import Result, simulate
-from .schema import Scenario, with_value
+from .schema import Scenario, build_dataclass, with_value
 
 __all__ = ["Case", "build_compensator", "run", "run_cases", "signals"]
 
@@ -86,7 +88,17 @@ def run(scenario: Scenario) -> Result:
         else:
             compensator = CollisionAvoidance(compensator, scenario.proximity.F_T)
             sig["F_r"] = np.full_like(sig["t"], scenario.proximity.F_T)
+    if scenario.supervisor is not None:
+        params = build_dataclass(
+            SupervisorParams, {**scenario.supervisor, "dt": scenario.dt}, "supervisor"
+        )
+        compensator = Supervisor(compensator, params)
+    faults = FaultInjector(scenario.faults, scenario.dt) if scenario.faults.active else None
     if scenario.arm is not None:
+        if faults is not None or scenario.supervisor is not None:
+            raise ValueError(
+                f"{scenario.name}: [faults] and [supervisor] run on the one-axis model only"
+            )
         from ..arm import Arm
         from ..arm.loop import simulate_arm
 
@@ -115,6 +127,7 @@ def run(scenario: Scenario) -> Result:
         s=sig["s"],
         x0=scenario.reference.x0,
         probe=probe,
+        faults=faults,
         meta=meta,
     )
 

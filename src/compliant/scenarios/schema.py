@@ -18,7 +18,9 @@ from pathlib import Path
 from typing import Any
 
 from ..control.registry import COMPENSATORS
+from ..control.supervisor import SupervisorParams
 from ..models import (
+    FaultParams,
     ForceSensorParams,
     ProfileParams,
     ProximitySensorParams,
@@ -169,6 +171,8 @@ class Scenario:
     setpoint: Setpoint | None
     target: Target | None
     proximity: Proximity | None
+    supervisor: dict[str, Any] | None  # SupervisorParams fields but dt
+    faults: FaultParams
     sweep: tuple[str, tuple[Any, ...]] | None
     data: dict[str, Any]
 
@@ -183,6 +187,8 @@ _SECTIONS = {
     "axis",
     "arm",
     "proximity",
+    "supervisor",
+    "faults",
     "environment",
     "sensor",
     "reference",
@@ -373,6 +379,10 @@ def _validate(data: dict[str, Any], where: str) -> Scenario:
         )
     if mode == "compliance" and target is None and "F_m" not in entry.compensator.signal_names:
         raise ScenarioError(f"controller.type {kind!r} needs a [target] to judge the force against")
+    supervisor = None
+    if "supervisor" in data:
+        supervisor = dict(data["supervisor"]) if isinstance(data["supervisor"], dict) else {}
+        build_dataclass(SupervisorParams, {**supervisor, "dt": dt}, "supervisor")
     sweep = None
     if "sweep" in data:
         table = data["sweep"]
@@ -403,6 +413,8 @@ def _validate(data: dict[str, Any], where: str) -> Scenario:
         setpoint=setpoint,
         target=target,
         proximity=proximity,
+        supervisor=supervisor,
+        faults=build_dataclass(FaultParams, data.get("faults", {}), "faults"),
         sweep=sweep,
         data=data,
     )

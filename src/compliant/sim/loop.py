@@ -7,6 +7,7 @@ compliance) is held while the axis advances one period. Nothing else couples the
 
 from __future__ import annotations
 
+import math
 from operator import attrgetter
 from typing import Any
 
@@ -14,10 +15,11 @@ import numpy as np
 
 from .._numeric import NonFiniteInputError
 from ..control.base import Compensator
+from ..control.supervisor import Supervisor
 from ..models import ForceSensor, ServoAxis
 from .result import Result
 
-__all__ = ["SimulationDivergedError", "check_targets", "simulate", "target_columns"]
+__all__ = ["SimulationDivergedError", "add_target_columns", "check_targets", "simulate"]
 
 
 class SimulationDivergedError(RuntimeError):
@@ -44,13 +46,18 @@ def check_targets(compensator: Compensator, F_r: Any, F_target: Any) -> None:
         raise ValueError(f"{type(compensator).__name__} has no target force: give F_target")
 
 
-def target_columns(
-    compensator: Compensator, logged: list[Any], F_r: Any, F_target: Any, n: int
-) -> dict[str, np.ndarray]:
-    """``F_r``/``F_target`` and the compensator's logged signals, as columns of a run."""
+def add_target_columns(
+    columns: dict[str, np.ndarray],
+    compensator: Compensator,
+    logged: list[Any],
+    F_r: Any,
+    F_target: Any,
+    n: int,
+) -> None:
+    """Add ``F_r``/``F_target`` and the compensator's logged signals to a run's ``columns``
+    (a signal never replaces a column the loop recorded, such as a supervised ``x_f``)."""
     sig = np.array(logged, dtype=float).reshape(n, -1)
     named = dict(zip(compensator.signal_names, sig.T, strict=True))
-    columns: dict[str, np.ndarray] = {}
     if compensator.mode == "admittance":
         columns["F_r"] = columns["F_target"] = np.asarray(F_r, dtype=float)
     elif "F_m" in named:
@@ -59,7 +66,6 @@ def target_columns(
         columns["F_target"] = np.broadcast_to(np.asarray(F_target, dtype=float), (n,))
     for name, values in named.items():
         columns.setdefault(name, values)
-    return columns
 
 
 def simulate(
@@ -73,6 +79,7 @@ def simulate(
     s: np.ndarray | float = 0.0,
     x0: float | None = None,
     probe: Any = None,
+    faults: Any = None,
     meta: dict[str, Any] | None = None,
 ) -> Result:
     """Run the loop over the samples of ``x_r`` (one per control period ``axis.dt``).
@@ -85,7 +92,10 @@ def simulate(
     - ``probe``: for proximity control, the source of the virtual force instead of the
       surface and force sensor (:class:`compliant.models.ProfileProbe` or
       :class:`compliant.models.WorldModelProbe`); it sees the end-effector at
-      ``(s, x, 0)`` in the task frame, and its record adds columns.
+      ``(s, x, 0)`` in the task frame, and its record adds columns;
+    - ``faults``: a :class:`compliant.models.FaultInjector` between the sensor and the
+      compensator (drops arrive as ``None``: supervise the compensator to bridge them);
+      a :class:`compliant.control.Supervisor` is also given the sample counter.
 
     The compensator's ``dt`` must equal the axis period. Returns a :class:`Result` with
     columns ``t, x, v, x_r, x_c, x_f, k_e, F, F_meas, F_target`` and the compensator's
@@ -119,6 +129,10 @@ def simulate(
     extras: list[dict[str, Any]] = []
     if probe is not None:
         probe.reset()
+    if faults is not None:
+        faults.reset()
+    supervised = isinstance(compensator, Supervisor)
+    counter: int | None = None
     axis.events = 0
     x, v = (x_e if x0 is None else float(x0)), 0.0
     rows: list[tuple[float, ...]] = []
@@ -134,7 +148,12 @@ def simulate(
                 F, record = probe.sense(k * dt, (s_list[k], x, 0.0))
                 Fm = F
                 extras.append(record)
-            if signature == 0:
+            if faults is not None:
+                Fm, counter = faults.apply(k, Fm)
+            if supervised:
+                args = ((F_r_list[k], Fm), (F_r_list[k], Fm, v), (Fm,), (Fm, xr - x_e))[signature]
+                x_f = step(*args, counter=counter)
+            elif signature == 0:
                 x_f = step(F_r_list[k], Fm)
             elif signature == 1:
                 x_f = step(F_r_list[k], Fm, v)
@@ -143,7 +162,7 @@ def simulate(
             else:
                 x_f = step(Fm, xr - x_e)
             x_c = xr + sign * x_f
-            rows.append((x, v, x_c, x_f, F, Fm))
+            rows.append((x, v, x_c, x_f, F, math.nan if Fm is None else Fm))
             logged.append(signals(compensator.state))
             x, v = advance(x, v, x_c, kek)
     except NonFiniteInputError as exc:
@@ -153,11 +172,16 @@ def simulate(
     columns.update(
         x_c=data[:, 2], x_f=data[:, 3], k_e=np.asarray(k_e), F=data[:, 4], F_meas=data[:, 5]
     )
-    columns.update(target_columns(compensator, logged, F_r, F_target, n))
+    add_target_columns(columns, compensator, logged, F_r, F_target, n)
     if probe is not None:
         columns["s"] = np.asarray(s_list)
         for name in probe.columns:
             columns[name] = np.array([r[name] for r in extras], dtype=float)
     info = {"controller": type(compensator).__name__, "mode": compensator.mode, "dt": dt}
     info["rk4_periods"] = axis.events
+    if isinstance(compensator, Supervisor):
+        info["faults"] = [
+            {"sample": f.sample, "t": f.sample * dt, "kind": f.kind, "detail": f.detail}
+            for f in compensator.faults
+        ]
     return Result(columns, {**info, **(meta or {})})

@@ -53,7 +53,7 @@ class Result:
         c, t = self.columns, self.t
         error = c["F"] - c["F_target"]
         second_half = t >= t[-1] / 2.0
-        out: dict[str, Any] = dict(self.meta)
+        out: dict[str, Any] = {"faults": [], **self.meta}
         out.update(
             samples=len(t),
             duration=float(t[-1]),
@@ -61,6 +61,7 @@ class Result:
             F_target_final=float(c["F_target"][-1]),
             peak_force=float(np.max(c["F"])),
             peak_x_f=float(np.max(np.abs(c["x_f"]))),
+            peak_x_f_rate=float(np.max(np.abs(np.diff(c["x_f"])))) / float(t[1] - t[0]),
             rms_error=float(np.sqrt(np.mean(error**2))),
             rms_error_second_half=float(np.sqrt(np.mean(error[second_half] ** 2))),
             max_abs_error_second_half=float(np.max(np.abs(error[second_half]))),

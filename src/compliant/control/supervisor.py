@@ -1,0 +1,217 @@
+"""A supervisor around any compensator: command limits, sensor faults and a force stop.
+
+It wraps a compensator without changing its code and has the same ``step`` (plus an
+optional sample ``counter``), so a loop runs it in place of the compensator. Per sample:
+
+1. **Measurement faults.** ``F = None`` is a dropped sample, as is a ``counter`` that does
+   not advance (stale); up to ``max_dropped`` in a row are bridged by the last good value,
+   one more is a fault. A non-finite ``F`` (or setpoint, or reference) is a fault at once.
+2. **Force stop.** ``|F| > F_stop`` is a fault (a reflex, as libfranka's).
+3. **Fault state** (latched until :meth:`clear`): the compensator is no longer stepped; the
+   command is held (``stop = "hold"``), or retracts from the surface at ``retract_speed``
+   (``"retract"``), within the rate and acceleration limits. Never a silent zero, never a
+   NaN passed on.
+4. **Command limits** on ``x_f``: magnitude ``x_f_max``, rate ``rate_max`` and acceleration
+   ``accel_max`` per sample, with braking so the acceleration limit never forces the
+   magnitude limit to be overshot. A command already within every limit comes out
+   bit-identical.
+
+Like libfranka's reflexes, this is not a certified safety function (docs/safety.md).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any, Literal
+
+from .._numeric import check_params
+from .base import Compensator
+
+__all__ = ["Fault", "Supervisor", "SupervisorParams", "limit_command"]
+
+
+@dataclass(frozen=True, slots=True)
+class SupervisorParams:
+    """Limits of the supervised loop (units of the compensator: inch, lb, s in the paper's).
+
+    ``inf`` switches a limit off. ``dt`` must be the compensator's.
+    """
+
+    dt: float
+    x_f_max: float = math.inf
+    rate_max: float = math.inf
+    accel_max: float = math.inf
+    F_stop: float = math.inf
+    stop: Literal["hold", "retract"] = "hold"
+    retract_speed: float = 0.5
+    max_dropped: int = 19
+
+    def __post_init__(self) -> None:
+        check_params(
+            self,
+            positive=("dt", "x_f_max", "rate_max", "accel_max", "F_stop", "retract_speed"),
+            allow_inf=("x_f_max", "rate_max", "accel_max", "F_stop"),
+        )
+        if self.stop not in ("hold", "retract"):
+            raise ValueError(
+                f"SupervisorParams.stop must be 'hold' or 'retract', got {self.stop!r}"
+            )
+        if (
+            not isinstance(self.max_dropped, int)
+            or isinstance(self.max_dropped, bool)
+            or self.max_dropped < 0
+        ):
+            raise ValueError(
+                f"SupervisorParams.max_dropped must be an integer >= 0, got {self.max_dropped!r}"
+            )
+
+
+@dataclass(frozen=True, slots=True)
+class Fault:
+    """A fault the supervisor raised: at which sample, of which kind, with what value."""
+
+    sample: int
+    kind: str  # "non-finite", "dropout", "stale", "force"
+    detail: str
+
+
+@dataclass(slots=True)
+class SupervisorState:
+    k: int = 0  # samples seen
+    x_f: float = 0.0  # the command last output
+    rate: float = 0.0  # its rate over the last sample
+    last_F: float | None = None  # last good measurement
+    last_counter: int | None = None
+    dropped: int = 0  # dropped or stale samples in a row
+    faulted: bool = False
+    faults: list[Fault] = field(default_factory=list)
+
+
+def limit_command(
+    target: float, x: float, v: float, dt: float, x_max: float, v_max: float, a_max: float
+) -> tuple[float, float]:
+    """The next ``(x, v)`` toward ``target`` within ``|x| <= x_max``, ``|v| <= v_max`` and
+    ``|dv| <= a_max dt`` per sample, braking so that the magnitude bound is reached at rest.
+
+    The braking speed ``v`` solves ``d = v dt + v^2/(2 a) + v dt``: this sample's travel plus
+    a bound on the distance the sampled deceleration ``a`` still needs, so that braking
+    from any admitted speed stays feasible at every later sample. Where the bounds
+    conflict (a command already too fast when the limits were set), the acceleration limit
+    wins. A ``target`` that already satisfies every limit is returned exactly.
+    """
+    v_raw = (target - x) / dt
+    lo, hi = max(-v_max, v - a_max * dt), min(v_max, v + a_max * dt)
+    if math.isfinite(a_max) and math.isfinite(x_max):
+        ad = 2.0 * a_max * dt
+        hi = min(hi, math.sqrt(ad * ad + 2.0 * a_max * max(0.0, x_max - x)) - ad)
+        lo = max(lo, ad - math.sqrt(ad * ad + 2.0 * a_max * max(0.0, x_max + x)))
+    if abs(target) <= x_max and lo <= v_raw <= hi:
+        return target, v_raw
+    v_new = min(max(v_raw, lo), hi)
+    v_new = min(max(v_new, v - a_max * dt), v + a_max * dt)  # a conflict: acceleration wins
+    x_new = min(max(x + v_new * dt, -x_max), x_max)
+    return x_new, (x_new - x) / dt
+
+
+class Supervisor(Compensator):
+    """Supervises ``compensator`` (module docstring); ``step(*inputs, counter=None)``.
+
+    >>> from compliant.control import AdaptivePI, AdaptivePIParams
+    >>> pi = AdaptivePI(AdaptivePIParams(dt=0.001, k_p0=0.004, k_i=0.1, alpha=1e-4))
+    >>> sup = Supervisor(pi, SupervisorParams(dt=0.001, rate_max=1.0, F_stop=50.0))
+    >>> sup.step(10.0, 0.0)     # x_f of the PI would be 0.014; 1 in/s allows 0.001 a sample
+    0.001
+    >>> sup.step(10.0, float("nan")), sup.faulted, sup.faults[0].kind
+    (0.001, True, 'non-finite')
+    """
+
+    def __init__(self, compensator: Compensator, params: SupervisorParams) -> None:
+        if not math.isclose(compensator.params.dt, params.dt, rel_tol=1e-12):
+            raise ValueError(
+                f"Supervisor dt {params.dt} differs from the compensator's {compensator.params.dt}"
+            )
+        self.inner = compensator
+        self.mode = compensator.mode  # type: ignore[misc]
+        self.inputs = compensator.inputs  # type: ignore[misc]
+        self.signal_names = compensator.signal_names  # type: ignore[misc]
+        self.sup = params
+        self.params = compensator.params
+        self._retract = -1.0 if compensator.mode == "admittance" else 1.0  # away from the surface
+        self._F_index = compensator.inputs.index("F")
+        self.supervision = SupervisorState()
+
+    @property
+    def state(self) -> Any:
+        return self.inner.state
+
+    @property
+    def faulted(self) -> bool:
+        return self.supervision.faulted
+
+    @property
+    def faults(self) -> list[Fault]:
+        return self.supervision.faults
+
+    def reset(self, state: Any = None) -> None:
+        """Reset the compensator and the supervision (faults cleared)."""
+        self.inner.reset(state)
+        self.supervision = SupervisorState()
+
+    def clear(self) -> None:
+        """Acknowledge the faults and resume stepping the compensator from where it stopped."""
+        s = self.supervision
+        s.faulted, s.dropped = False, 0
+
+    def _fault(self, kind: str, detail: str) -> None:
+        s = self.supervision
+        s.faulted = True
+        s.faults.append(Fault(s.k, kind, detail))
+
+    def _measurement(self, F: Any, counter: int | None) -> float | None:
+        """The force to use this sample, or None when the loop must not step (a fault)."""
+        s, p = self.supervision, self.sup
+        stale = counter is not None and s.last_counter is not None and counter <= s.last_counter
+        if F is None or stale:
+            s.dropped += 1
+            if s.dropped > p.max_dropped or s.last_F is None:
+                self._fault(
+                    "stale" if stale else "dropout",
+                    f"{s.dropped} samples without a new measurement",
+                )
+                return None
+            return s.last_F
+        if not isinstance(F, int | float) or not math.isfinite(F):
+            self._fault("non-finite", f"F = {F!r}")
+            return None
+        s.dropped, s.last_F = 0, float(F)
+        if counter is not None:
+            s.last_counter = counter
+        if abs(F) > p.F_stop:
+            self._fault("force", f"|F| = {abs(F):.6g} > F_stop = {p.F_stop:.6g}")
+            return None
+        return float(F)
+
+    def step(self, *inputs: Any, counter: int | None = None) -> float:
+        """One supervised sample; the inputs are the compensator's (``F`` may be None)."""
+        s, p = self.supervision, self.sup
+        target = s.x_f
+        if not s.faulted:
+            F = self._measurement(inputs[self._F_index], counter)
+            others = [v for i, v in enumerate(inputs) if i != self._F_index]
+            if F is not None and not all(
+                isinstance(v, int | float) and math.isfinite(v) for v in others
+            ):
+                self._fault("non-finite", f"inputs {inputs!r}")
+                F = None
+            if F is not None:
+                args = list(inputs)
+                args[self._F_index] = F
+                target = float(self.inner.step(*args))
+        if s.faulted and p.stop == "retract":
+            target = s.x_f + self._retract * p.retract_speed * p.dt
+        s.x_f, s.rate = limit_command(
+            target, s.x_f, s.rate, p.dt, p.x_f_max, p.rate_max, p.accel_max
+        )
+        s.k += 1
+        return s.x_f

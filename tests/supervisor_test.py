@@ -1,0 +1,200 @@
+"""The supervisor: command limits, sensor faults, the force stop; fault injection; fuzzing."""
+
+import contextlib
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from compliant.control import AdaptivePI, AdaptivePIParams, Supervisor, SupervisorParams
+from compliant.control.registry import COMPENSATORS
+from compliant.control.supervisor import limit_command
+from compliant.models import (
+    FaultInjector,
+    FaultParams,
+    ServoAxis,
+    Surface,
+    SurfaceParams,
+)
+from compliant.scenarios import load, run
+
+DT = 1e-3
+PI = COMPENSATORS["adaptive-pi"].example
+
+
+def supervised(**limits):
+    return Supervisor(AdaptivePI(AdaptivePIParams(dt=DT, **PI)), SupervisorParams(dt=DT, **limits))
+
+
+def test_limits_hold_over_a_million_samples():
+    rng = np.random.default_rng(0)
+    x_max, v_max, a_max = 1.0, 2.0, 50.0
+    targets = np.cumsum(rng.normal(0, 0.01, 1_000_000)) * 0.5 + rng.normal(0, 0.003, 1_000_000)
+    jumps = rng.random(1_000_000) < 0.001
+    targets[jumps] += rng.normal(0, 2, jumps.sum())
+    x = v = 0.0
+    worst_x = worst_v = worst_a = 0.0
+    for target in targets.tolist():
+        x_new, v_new = limit_command(target, x, v, DT, x_max, v_max, a_max)
+        worst_x = max(worst_x, abs(x_new) - x_max)
+        worst_v = max(worst_v, abs(v_new) - v_max)
+        worst_a = max(worst_a, abs(v_new - v) / DT - a_max)
+        x, v = x_new, v_new
+    assert worst_x <= 0.0 and worst_v <= 1e-9 and worst_a <= 1e-6
+
+
+def test_commands_within_the_limits_come_out_bit_identical():
+    t = np.arange(200_000) * DT
+    commands = 0.5 * np.sin(2 * np.pi * 0.5 * t) * (1 - np.exp(-t))  # |v| < 1.6, |a| < 6
+    x = v = 0.0
+    out = []
+    for c in commands.tolist():
+        x, v = limit_command(c, x, v, DT, 1.0, 2.0, 50.0)
+        out.append(x)
+    np.testing.assert_array_equal(out, commands)
+
+
+def test_a_nan_sample_is_a_fault_within_one_sample_and_the_command_is_held():
+    r = run(load("fault-nonfinite"))
+    faults = r.meta["faults"]
+    assert [f["kind"] for f in faults] == ["non-finite"] and faults[0]["t"] == pytest.approx(3.0)
+    k = faults[0]["sample"]
+    held = r["x_f"][k:]
+    assert np.all(held == r["x_f"][k - 1])  # within the sample of the NaN, and after
+    assert np.all(np.isfinite(r["x_c"]))
+
+
+def test_dropped_samples_are_bridged_up_to_n_then_a_fault():
+    sup = supervised(max_dropped=3)
+    sup.step(10.0, 0.0)
+    for _ in range(3):
+        assert math.isfinite(sup.step(10.0, None)) and not sup.faulted
+    sup.step(10.0, None)
+    assert sup.faulted and sup.faults[-1].kind == "dropout"
+
+
+def test_a_stale_counter_counts_as_a_dropped_sample():
+    sup = supervised(max_dropped=2)
+    sup.step(10.0, 1.0, counter=5)
+    sup.step(10.0, 1.0, counter=5)
+    sup.step(10.0, 1.0, counter=4)
+    assert not sup.faulted
+    sup.step(10.0, 1.0, counter=5)
+    assert sup.faulted and sup.faults[-1].kind == "stale"
+
+
+@pytest.mark.parametrize("stop", ["hold", "retract"])
+def test_force_stop(stop):
+    sup = supervised(F_stop=20.0, stop=stop, retract_speed=0.5, rate_max=2.0)
+    for _ in range(50):
+        sup.step(10.0, 5.0)
+    before = sup.supervision.x_f
+    sup.step(10.0, 25.0)
+    assert sup.faulted and sup.faults[-1].kind == "force"
+    after = [sup.step(10.0, 5.0) for _ in range(2000)]
+    if stop == "hold":
+        assert np.ptp(after) < 0.02  # brakes within the acceleration limit, then holds
+    else:  # admittance: x_c = x_r + x_f, away from the surface is negative
+        assert after[-1] < before - 0.9 and np.max(np.abs(np.diff(after))) <= 0.5 * DT + 1e-12
+
+
+def test_one_hour_with_one_percent_dropped_has_no_limit_violation():
+    surface = Surface(SurfaceParams(x_e=0.0, k_en=100.0, c_e=10.0))
+    axis = ServoAxis(load("paper-6.1").axis, surface, DT)
+    limits = dict(x_f_max=1.0, rate_max=2.0, accel_max=200.0, F_stop=40.0)
+    sup = supervised(**limits)
+    faults = FaultInjector(FaultParams(drop_rate=0.01, seed=5), DT)
+    x, v, x_prev, v_prev = 0.0, 0.0, 0.0, 0.0
+    worst = 0.0
+    for k in range(3_600_000):
+        F_meas, counter = faults.apply(k, surface.force(x, v, 100.0))
+        x_f = sup.step(10.0, F_meas, counter=counter)
+        rate = (x_f - x_prev) / DT
+        worst = max(worst, abs(x_f) - 1.0, abs(rate) - 2.0, abs(rate - v_prev) / DT - 200.0 - 1e-6)
+        x_prev, v_prev = x_f, rate
+        x, v = axis.advance(x, v, 0.2 + x_f, 100.0)
+    assert worst <= 1e-9
+    assert not sup.faults  # 1% at random never makes 20 in a row here
+    assert abs(surface.force(x, v, 100.0) - 10.0) < 0.5
+
+
+def test_replay_is_bit_identical():
+    a, b = run(load("fault-dropout")), run(load("fault-dropout"))
+    np.testing.assert_array_equal(a["x_c"], b["x_c"])
+    assert a.meta["faults"] == b.meta["faults"] == []
+
+
+@settings(max_examples=2000, deadline=None)
+@given(
+    st.dictionaries(
+        st.sampled_from(
+            [
+                "x_f_max",
+                "rate_max",
+                "accel_max",
+                "F_stop",
+                "retract_speed",
+                "max_dropped",
+                "stop",
+                "dt",
+            ]
+        ),
+        st.one_of(
+            st.floats(allow_nan=True, allow_infinity=True),
+            st.integers(-5, 50),
+            st.text(max_size=3),
+            st.none(),
+        ),
+    )
+)
+def test_supervisor_params_refuse_bad_values_cleanly(values):
+    with contextlib.suppress(ValueError, TypeError):
+        SupervisorParams(**{"dt": DT, **values})
+
+
+FINITE = st.floats(-1e3, 1e3, allow_nan=False)
+ANY = st.one_of(FINITE, st.just(math.nan), st.just(math.inf), st.just(-math.inf), st.none())
+
+
+@settings(max_examples=3000, deadline=None)
+@given(st.lists(st.tuples(FINITE, ANY), min_size=1, max_size=40))
+def test_supervised_output_is_always_finite(samples):
+    sup = supervised(x_f_max=1.0, rate_max=2.0, accel_max=200.0, F_stop=500.0)
+    for F_r, F in samples:
+        assert math.isfinite(sup.step(F_r, F))
+
+
+ENTRIES = sorted(COMPENSATORS)
+
+
+@settings(max_examples=3000, deadline=None)
+@given(st.sampled_from(ENTRIES), st.data())
+def test_every_constructor_refuses_bad_values_cleanly(name, data):
+    entry = COMPENSATORS[name]
+    params = dict(entry.example)
+    key = data.draw(st.sampled_from(sorted(params)))
+    params[key] = data.draw(
+        st.one_of(st.floats(), st.integers(-3, 3), st.text(max_size=2), st.none())
+    )
+    with contextlib.suppress(ValueError, TypeError):
+        entry.build(dt=data.draw(st.sampled_from([DT, 0.0, -1.0, math.nan])), **params)
+
+
+@settings(max_examples=3000, deadline=None)
+@given(st.sampled_from(ENTRIES), st.lists(st.floats(-100, 100), min_size=3, max_size=60))
+def test_every_step_gives_finite_outputs_on_finite_inputs(name, values):
+    entry = COMPENSATORS[name]
+    c = entry.build(dt=DT, **entry.example)
+    for i in range(0, len(values) - 2, 3):
+        args = {
+            "F_r": values[i],
+            "F": values[i + 1],
+            "v": values[i + 2] / 100,
+            "x_r": values[i + 2] / 100,
+        }
+        out = c.step(*(args[n] for n in c.inputs))
+        assert math.isfinite(out)
+    with pytest.raises(ValueError):
+        c.step(*(math.nan for _ in c.inputs))
