@@ -61,8 +61,10 @@ def test_a_nan_sample_is_a_fault_within_one_sample_and_the_command_is_held():
     faults = r.meta["faults"]
     assert [f["kind"] for f in faults] == ["non-finite"] and faults[0]["t"] == pytest.approx(3.0)
     k = faults[0]["sample"]
-    held = r["x_f"][k:]
-    assert np.all(held == r["x_f"][k - 1])  # within the sample of the NaN, and after
+    held, rate = r["x_f"][k:], (r["x_f"][k - 1] - r["x_f"][k - 2]) / DT
+    # from that sample on the command brakes within the acceleration limit, then holds
+    assert np.max(np.abs(held - r["x_f"][k - 1])) <= rate**2 / (2 * 200.0) + abs(rate) * 2 * DT
+    assert np.ptp(held[100:]) == 0.0
     assert np.all(np.isfinite(r["x_c"]))
 
 
@@ -198,3 +200,62 @@ def test_every_step_gives_finite_outputs_on_finite_inputs(name, values):
         assert math.isfinite(out)
     with pytest.raises(ValueError):
         c.step(*(math.nan for _ in c.inputs))
+
+
+def test_contact_loss_approach_speed_and_bounded_re_contact():
+    scenario = load("fault-contact-loss")
+    r = run(scenario)
+    absent = (r.t >= 2.0) & (r.t < 3.0)
+    rate = np.abs(np.diff(r["x_f"])) / DT
+    approach = scenario.supervisor["approach_speed"]
+    assert np.max(rate[absent[1:]][1:]) <= approach * (1 + 1e-9)  # the defined approach speed
+    assert np.max(r.window("F", 3.0, 5.0)) <= 1.5 * 10.0  # re-contact peak
+    assert abs(r.at("F", 5.0) - 10.0) < 0.5 and r.meta["faults"] == []
+    windup = run(load("fault-contact-loss", ["supervisor.contact_force=0.0"]))
+    assert np.max(windup.window("F", 3.0, 5.0)) > 2.0 * 10.0  # what the freeze prevents
+
+
+def windup_run(anti_windup):
+    """60 lb for 10 s while x_f may not exceed 0.2 in (about 40 lb), then 10 lb; adaptive PI
+    with the gains `compliant identify` designs for 25-400 lb/in (k_p0 0.004, k_i 0.0455)."""
+    surface = Surface(SurfaceParams(x_e=0.0, k_en=100.0))
+    axis = ServoAxis(load("paper-6.1").axis, surface, DT)
+    pi = AdaptivePI(AdaptivePIParams(dt=DT, k_p0=0.004, k_i=0.0455, alpha=1e-4))
+    if not anti_windup:
+        pi.integrals = ()  # nothing for the supervisor to hold
+    sup = Supervisor(pi, SupervisorParams(dt=DT, x_f_max=0.2, rate_max=2.0, accel_max=200.0))
+    x = v = 0.0
+    forces = []
+    for k in range(16000):
+        F = surface.force(x, v, 100.0)
+        forces.append(F)
+        x, v = axis.advance(x, v, 0.2 + sup.step(60.0 if k < 10000 else 10.0, F), 100.0)
+    return np.array(forces)
+
+
+def test_no_windup_after_an_unreachable_setpoint():
+    forces = windup_run(anti_windup=True)
+    assert forces[9999] < 45.0  # the setpoint was out of reach
+    after = forces[10000:]
+    assert np.min(after) >= 9.0  # overshoot past the new setpoint at most 10%
+    assert abs(after[-1] - 10.0) < 0.1
+    assert windup_run(anti_windup=False)[-1] > 30.0  # held integrals are what prevent it
+
+
+def test_retune_is_bumpless():
+    sup = supervised(rate_max=1e6, accel_max=1e9)
+    out = [sup.step(10.0, 6.0 + 0.001 * k) for k in range(500)]
+    sup.retune(AdaptivePIParams(dt=DT, k_p0=0.01, k_i=0.3, alpha=0.0), blend_time=0.2)
+    out += [sup.step(10.0, 6.5) for _ in range(500)]
+    steps = np.abs(np.diff(out))
+    assert steps[499] < 10 * np.median(steps[400:499]) + 1e-6  # no jump at the change
+    fresh = AdaptivePI(AdaptivePIParams(dt=DT, k_p0=0.01, k_i=0.3, alpha=0.0))
+    assert sup.inner.params.k_i == 0.3 and type(sup.inner) is type(fresh)
+
+
+def test_bias_is_tared_from_free_space_samples():
+    sup = supervised(tare_samples=100)
+    for _ in range(100):
+        assert sup.step(10.0, 0.7) == 0.0  # taring: x_f holds
+    twin = AdaptivePI(AdaptivePIParams(dt=DT, **PI))
+    assert sup.step(10.0, 5.7) == pytest.approx(twin.step(10.0, 5.0))  # 0.7 lb of bias removed

@@ -206,6 +206,7 @@ class MRACompliance(ForceFilterCompensator):
 
     inputs = ("F", "x_r")
     signal_names = ("F_m", "e", "alpha", "beta", "F_hat", "x_f")
+    integrals = ("int_eF", "int_eFdot", "S", "int_alpha", "int_beta")
 
     def __init__(self, params: MRACParams) -> None:
         super().__init__(params)

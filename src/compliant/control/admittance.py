@@ -54,6 +54,7 @@ class PID(Compensator):
     mode = "admittance"
     inputs = ("F_r", "F")
     signal_names = ("e", "e_dot", "x_f")
+    integrals = ("integral",)
 
     def __init__(self, params: PIDParams) -> None:
         super().__init__(params)
@@ -119,6 +120,7 @@ class AdaptivePI(Compensator):
     mode = "admittance"
     inputs = ("F_r", "F")
     signal_names = ("e", "k_p", "x_f")
+    integrals = ("integral",)
 
     def __init__(self, params: AdaptivePIParams) -> None:
         super().__init__(params)

@@ -25,13 +25,15 @@ class Compensator:
     """Base class: holds ``params`` and ``state``, provides ``reset`` and ``signals``.
 
     Subclasses set ``mode``, ``inputs`` (the names of ``step``'s arguments, in order),
-    ``signal_names`` (state fields worth logging, by their paper symbols), and implement
-    ``_initial_state`` and ``step``.
+    ``signal_names`` (state fields worth logging, by their paper symbols), ``integrals``
+    (the state fields that integrate), and implement ``_initial_state`` and ``step``.
     """
 
     mode: ClassVar[str]
     inputs: ClassVar[tuple[str, ...]]
     signal_names: ClassVar[tuple[str, ...]]
+    #: State fields that integrate (what conditional integration may hold: anti-windup).
+    integrals: ClassVar[tuple[str, ...]] = ()
     #: ``step(*inputs) -> x_f``: one sample, arguments named by ``inputs``.
     step: Callable[..., Any]
 

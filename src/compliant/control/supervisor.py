@@ -36,6 +36,12 @@ class SupervisorParams:
     """Limits of the supervised loop (units of the compensator: inch, lb, s in the paper's).
 
     ``inf`` switches a limit off. ``dt`` must be the compensator's.
+
+    Admittance only: ``|F| <= contact_force`` (> 0 to enable) is out of contact: the
+    compensator is not stepped (its integrals and adaptation freeze) and ``x_f`` moves
+    toward the surface at ``approach_speed`` (or holds, if that is ``inf``). The first
+    ``tare_samples`` samples, taken in free space, are averaged into a bias that is
+    subtracted from every later one; ``x_f`` holds meanwhile.
     """
 
     dt: float
@@ -46,25 +52,33 @@ class SupervisorParams:
     stop: Literal["hold", "retract"] = "hold"
     retract_speed: float = 0.5
     max_dropped: int = 19
+    contact_force: float = 0.0
+    approach_speed: float = math.inf
+    tare_samples: int = 0
 
     def __post_init__(self) -> None:
         check_params(
             self,
-            positive=("dt", "x_f_max", "rate_max", "accel_max", "F_stop", "retract_speed"),
-            allow_inf=("x_f_max", "rate_max", "accel_max", "F_stop"),
+            positive=(
+                "dt",
+                "x_f_max",
+                "rate_max",
+                "accel_max",
+                "F_stop",
+                "retract_speed",
+                "approach_speed",
+            ),
+            nonnegative=("contact_force",),
+            allow_inf=("x_f_max", "rate_max", "accel_max", "F_stop", "approach_speed"),
         )
         if self.stop not in ("hold", "retract"):
             raise ValueError(
                 f"SupervisorParams.stop must be 'hold' or 'retract', got {self.stop!r}"
             )
-        if (
-            not isinstance(self.max_dropped, int)
-            or isinstance(self.max_dropped, bool)
-            or self.max_dropped < 0
-        ):
-            raise ValueError(
-                f"SupervisorParams.max_dropped must be an integer >= 0, got {self.max_dropped!r}"
-            )
+        for name in ("max_dropped", "tare_samples"):
+            value = getattr(self, name)
+            if not isinstance(value, int) or isinstance(value, bool) or value < 0:
+                raise ValueError(f"SupervisorParams.{name} must be an integer >= 0, got {value!r}")
 
 
 @dataclass(frozen=True, slots=True)
@@ -86,6 +100,9 @@ class SupervisorState:
     dropped: int = 0  # dropped or stale samples in a row
     faulted: bool = False
     faults: list[Fault] = field(default_factory=list)
+    bias: float = 0.0  # tared from the first samples
+    blend: float = 0.0  # output offset left by a retune, fading out
+    blend_step: float = 0.0
 
 
 def limit_command(
@@ -140,6 +157,8 @@ class Supervisor(Compensator):
         self._retract = -1.0 if compensator.mode == "admittance" else 1.0  # away from the surface
         self._F_index = compensator.inputs.index("F")
         self.supervision = SupervisorState()
+        self._old: Compensator | None = None  # the compensator before a retune, for one sample
+        self._blend_samples = 1
 
     @property
     def state(self) -> Any:
@@ -192,10 +211,40 @@ class Supervisor(Compensator):
             return None
         return float(F)
 
+    def retune(self, params: Any, blend_time: float = 0.5) -> None:
+        """Change the compensator's parameters while running, bumplessly.
+
+        The compensator is rebuilt with ``params`` on a copy of its state; at the next
+        sample the difference between what the old and the new compensator command is
+        kept as an offset that fades out linearly over ``blend_time``: no jump in ``x_f``.
+        """
+        if not (math.isfinite(blend_time) and blend_time > 0):
+            raise ValueError(f"retune: blend_time must be finite and > 0, got {blend_time!r}")
+        if not math.isclose(params.dt, self.sup.dt, rel_tol=1e-12):
+            raise ValueError(f"retune: dt {params.dt} differs from the supervisor's {self.sup.dt}")
+        new = type(self.inner)(params)
+        new.reset(self.inner.state)
+        self._old, self.inner, self.params = self.inner, new, params
+        self._blend_samples = max(1, round(blend_time / self.sup.dt))
+
+    def _compensate(self, args: list[Any]) -> float:
+        """The compensator's command, with a retune's offset fading out."""
+        s = self.supervision
+        x = float(self.inner.step(*args))
+        old = self._old
+        if old is not None:  # first sample after a retune: measure the offset to fade
+            s.blend = float(old.step(*args)) - x
+            s.blend_step = s.blend / self._blend_samples
+            self._old = None
+        if s.blend:
+            x += s.blend
+            s.blend = s.blend - s.blend_step if abs(s.blend) > abs(s.blend_step) else 0.0
+        return x
+
     def step(self, *inputs: Any, counter: int | None = None) -> float:
         """One supervised sample; the inputs are the compensator's (``F`` may be None)."""
         s, p = self.supervision, self.sup
-        target = s.x_f
+        target, frozen = s.x_f, None
         if not s.faulted:
             F = self._measurement(inputs[self._F_index], counter)
             others = [v for i, v in enumerate(inputs) if i != self._F_index]
@@ -204,14 +253,27 @@ class Supervisor(Compensator):
             ):
                 self._fault("non-finite", f"inputs {inputs!r}")
                 F = None
-            if F is not None:
-                args = list(inputs)
-                args[self._F_index] = F
-                target = float(self.inner.step(*args))
+            if F is not None and s.k < p.tare_samples:  # taring: free-space samples, x_f held
+                s.bias += (F - s.bias) / (s.k + 1)
+            elif F is not None:
+                F -= s.bias
+                if self.mode == "admittance" and p.contact_force > 0 and abs(F) <= p.contact_force:
+                    if math.isfinite(p.approach_speed):  # out of contact: a defined approach
+                        target = s.x_f + p.approach_speed * p.dt
+                else:
+                    state = self.inner.state
+                    frozen = {name: getattr(state, name) for name in self.inner.integrals}
+                    args = list(inputs)
+                    args[self._F_index] = F
+                    target = self._compensate(args)
         if s.faulted and p.stop == "retract":
             target = s.x_f + self._retract * p.retract_speed * p.dt
         s.x_f, s.rate = limit_command(
             target, s.x_f, s.rate, p.dt, p.x_f_max, p.rate_max, p.accel_max
         )
+        if frozen and s.x_f != target:  # the command was limited: hold the integrals (anti-windup)
+            state = self.inner.state
+            for name, value in frozen.items():
+                setattr(state, name, value)
         s.k += 1
         return s.x_f
