@@ -23,7 +23,12 @@ from ..control.base import Compensator
 from ..control.cartesian import CartesianCompliance
 from ..models import ForceSensor, FreeSpace, ServoAxis, ServoAxisParams, Surface
 from ..sim import Result
-from ..sim.loop import SimulationDivergedError, add_target_columns, check_targets
+from ..sim.loop import (
+    SimulationDivergedError,
+    add_target_columns,
+    check_targets,
+    fault_records,
+)
 from .model import Arm
 from .units import IN
 
@@ -55,6 +60,7 @@ def simulate_arm(
     """
     dt = compensator.params.dt
     check_targets(compensator, F_r, F_target)
+    admittance = compensator.mode == "admittance"
     n = len(y_r)
     t = np.arange(n) * dt
     x_e = surface.params.x_e
@@ -111,8 +117,9 @@ def simulate_arm(
                         Fm = F
                         extras.append(record)
                     F_r_task[1], pen[1] = F_r_list[k], y_r_list[k] - x_e
-                    y_c = y_r_list[k] + cartesian.step(F_task, F_r=F_r_task, x_r=pen)[1]
-                    x_f = compensator.state.x_f
+                    offset = cartesian.step(F_task, F_r=F_r_task, x_r=pen)[1]
+                    y_c = y_r_list[k] + offset
+                    x_f = offset if admittance else -offset
                     if shaping is not None:
                         y_m, v_m = shaping.advance(y_m, v_m, y_c, 0.0)
                     else:
@@ -170,6 +177,7 @@ def simulate_arm(
         "plant": "arm",
         "torque_limits": arm.torque_limit.tolist(),
         "peak_torque_ratio": float(np.max(np.abs(tau) / arm.torque_limit)),
+        "faults": fault_records(compensator, dt),
     }
     return Result(columns, {**info, **(meta or {})})
 

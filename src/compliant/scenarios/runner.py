@@ -95,10 +95,8 @@ def run(scenario: Scenario) -> Result:
         compensator = Supervisor(compensator, params)
     faults = FaultInjector(scenario.faults, scenario.dt) if scenario.faults.active else None
     if scenario.arm is not None:
-        if faults is not None or scenario.supervisor is not None:
-            raise ValueError(
-                f"{scenario.name}: [faults] and [supervisor] run on the one-axis model only"
-            )
+        if faults is not None:
+            raise ValueError(f"{scenario.name}: [faults] run on the one-axis model only")
         from ..arm import Arm
         from ..arm.loop import simulate_arm
 

@@ -68,6 +68,16 @@ def add_target_columns(
         columns.setdefault(name, values)
 
 
+def fault_records(compensator: Compensator, dt: float) -> list[dict[str, Any]]:
+    """The faults a supervised compensator raised, for a run's summary (none unsupervised)."""
+    if not isinstance(compensator, Supervisor):
+        return []
+    return [
+        {"sample": f.sample, "t": f.sample * dt, "kind": f.kind, "detail": f.detail}
+        for f in compensator.faults
+    ]
+
+
 def simulate(
     compensator: Compensator,
     axis: ServoAxis,
@@ -179,9 +189,5 @@ def simulate(
             columns[name] = np.array([r[name] for r in extras], dtype=float)
     info = {"controller": type(compensator).__name__, "mode": compensator.mode, "dt": dt}
     info["rk4_periods"] = axis.events
-    if isinstance(compensator, Supervisor):
-        info["faults"] = [
-            {"sample": f.sample, "t": f.sample * dt, "kind": f.kind, "detail": f.detail}
-            for f in compensator.faults
-        ]
+    info["faults"] = fault_records(compensator, dt)
     return Result(columns, {**info, **(meta or {})})
