@@ -259,3 +259,17 @@ def test_bias_is_tared_from_free_space_samples():
         assert sup.step(10.0, 0.7) == 0.0  # taring: x_f holds
     twin = AdaptivePI(AdaptivePIParams(dt=DT, **PI))
     assert sup.step(10.0, 5.7) == pytest.approx(twin.step(10.0, 5.0))  # 0.7 lb of bias removed
+
+
+def test_stiffness_jump_is_stopped_near_the_threshold_in_a_safe_state():
+    scenario = load("fault-stiffness-jump")
+    r = run(scenario)
+    F_stop = scenario.supervisor["F_stop"]
+    faults = r.meta["faults"]
+    assert faults and faults[0]["kind"] == "force" and faults[0]["t"] > 2.5
+    assert np.max(r["F"]) <= 1.1 * F_stop  # the peak force within 10% of the threshold
+    end = r.window("x_f", 4.5, 5.0)
+    assert np.ptp(end) == 0.0 and end[-1] == -scenario.supervisor["x_f_max"]  # retracted, at rest
+    assert np.max(r.window("F", 4.5, 5.0)) == 0.0  # off the surface
+    unsupervised = run(load("fault-stiffness-jump", ["supervisor.F_stop=1e9"]))
+    assert np.max(unsupervised["F"]) > 10 * F_stop  # the paper's gains are unstable there

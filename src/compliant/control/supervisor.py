@@ -35,7 +35,9 @@ __all__ = ["Fault", "Supervisor", "SupervisorParams", "limit_command"]
 class SupervisorParams:
     """Limits of the supervised loop (units of the compensator: inch, lb, s in the paper's).
 
-    ``inf`` switches a limit off. ``dt`` must be the compensator's.
+    ``inf`` switches a limit off. ``dt`` must be the compensator's. The force stop fires
+    when ``F + F_stop_lead dF/dt`` exceeds ``F_stop`` (``dF/dt`` from the last two good
+    samples): a lead of about the servo's lag stops a force that is about to cross.
 
     Admittance only: ``|F| <= contact_force`` (> 0 to enable) is out of contact: the
     compensator is not stepped (its integrals and adaptation freeze) and ``x_f`` moves
@@ -52,6 +54,7 @@ class SupervisorParams:
     stop: Literal["hold", "retract"] = "hold"
     retract_speed: float = 0.5
     max_dropped: int = 19
+    F_stop_lead: float = 0.0
     contact_force: float = 0.0
     approach_speed: float = math.inf
     tare_samples: int = 0
@@ -68,7 +71,7 @@ class SupervisorParams:
                 "retract_speed",
                 "approach_speed",
             ),
-            nonnegative=("contact_force",),
+            nonnegative=("contact_force", "F_stop_lead"),
             allow_inf=("x_f_max", "rate_max", "accel_max", "F_stop", "approach_speed"),
         )
         if self.stop not in ("hold", "retract"):
@@ -203,11 +206,15 @@ class Supervisor(Compensator):
         if not isinstance(F, int | float) or not math.isfinite(F):
             self._fault("non-finite", f"F = {F!r}")
             return None
+        rate = 0.0 if s.last_F is None else (float(F) - s.last_F) / p.dt
         s.dropped, s.last_F = 0, float(F)
         if counter is not None:
             s.last_counter = counter
-        if abs(F) > p.F_stop:
-            self._fault("force", f"|F| = {abs(F):.6g} > F_stop = {p.F_stop:.6g}")
+        predicted = abs(F + p.F_stop_lead * rate)
+        if abs(F) > p.F_stop or predicted > p.F_stop:
+            self._fault(
+                "force", f"|F| = {abs(F):.6g} (predicted {predicted:.6g}) > F_stop = {p.F_stop:.6g}"
+            )
             return None
         return float(F)
 

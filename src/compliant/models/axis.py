@@ -121,7 +121,7 @@ class ServoAxis:
         surface = self.surface
         k, c = surface.coefficients(x, v, k_e)
         f00, f01, f10, f11, g0, g1 = self._exact(k, c)
-        u = (self.params.K_m * x_c + k * surface.params.x_e) / self.params.J_m
+        u = (self.params.K_m * x_c + k * surface.x_e) / self.params.J_m
         x1 = f00 * x + f01 * v + g0 * u
         v1 = f10 * x + f11 * v + g1 * u
         if surface.coefficients(x1, v1, k_e) == (k, c):

@@ -44,6 +44,8 @@ class SurfaceParams:
       (the first match wins; a strip overrides the time schedule).
     - ``absent``: ``((t0, t1), ...)``: the surface is removed over ``[t0, t1)`` (contact
       loss) and restored after (re-contact).
+    - ``keep_force``: a time change of stiffness keeps the force continuous (the new
+      material begins at the tool's depth), instead of scaling it at once.
     """
 
     x_e: float = 0.0
@@ -53,6 +55,7 @@ class SurfaceParams:
     changes: tuple[tuple[float, float], ...] = ()
     strips: tuple[tuple[float, float, float], ...] = ()
     absent: tuple[tuple[float, float], ...] = ()
+    keep_force: bool = False
 
     def __post_init__(self) -> None:
         check_params(self, positive=("k_en", "k_sn"), nonnegative=("c_e",), allow_inf=("k_sn",))
@@ -76,6 +79,18 @@ class Surface:
 
     def __init__(self, params: SurfaceParams) -> None:
         self.params = params
+        self.x_e = params.x_e  # where the surface's spring is at rest now (see ``keep_force``)
+
+    def reset(self) -> None:
+        """The surface back where its parameters put it."""
+        self.x_e = self.params.x_e
+
+    def change(self, x: float, k_old: float, k_new: float) -> None:
+        """At a stiffness change with the tool at ``x``: with ``keep_force``, move the rest
+        position so that the force is continuous (a layer of the new material begins at
+        the tool's depth); otherwise the force jumps with the stiffness."""
+        if self.params.keep_force and k_old > 0 and k_new > 0 and x > self.x_e:
+            self.x_e = x - (k_old / k_new) * (x - self.x_e)
 
     def stiffness(self, t: Any, s: Any = 0.0) -> np.ndarray:
         """Effective stiffness ``k_e`` (sensor in series) at times ``t`` and positions ``s``."""
@@ -97,14 +112,14 @@ class Surface:
 
         ``k_e = 0`` is no surface (``absent``): no spring and no damper.
         """
-        if x <= self.params.x_e or k_e == 0.0:
+        if x <= self.x_e or k_e == 0.0:
             return 0.0, 0.0
         return (k_e, self.params.c_e) if v > 0.0 else (k_e, 0.0)
 
     def force(self, x: float, v: float, k_e: float) -> float:
         """Contact force ``F`` (SPEC §6): 0 out of contact, spring plus damper moving in."""
         k, c = self.coefficients(x, v, k_e)
-        return k * (x - self.params.x_e) + c * v
+        return k * (x - self.x_e) + c * v
 
 
 class FreeSpace(Surface):

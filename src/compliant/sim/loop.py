@@ -144,6 +144,7 @@ def simulate(
     supervised = isinstance(compensator, Supervisor)
     counter: int | None = None
     axis.events = 0
+    surface.reset()
     x, v = (x_e if x0 is None else float(x0)), 0.0
     rows: list[tuple[float, ...]] = []
     logged: list[Any] = []
@@ -151,6 +152,8 @@ def simulate(
     try:
         for k in range(n):
             kek, xr = k_e[k], x_r_list[k]
+            if k and kek != k_e[k - 1]:
+                surface.change(x, k_e[k - 1], kek)
             if probe is None:
                 F = force(x, v, kek)
                 Fm = measure(F)
