@@ -269,7 +269,8 @@ def test_stiffness_jump_is_stopped_near_the_threshold_in_a_safe_state():
     assert faults and faults[0]["kind"] == "force" and faults[0]["t"] > 2.5
     assert np.max(r["F"]) <= 1.1 * F_stop  # the peak force within 10% of the threshold
     end = r.window("x_f", 4.5, 5.0)
-    assert np.ptp(end) == 0.0 and end[-1] == -scenario.supervisor["x_f_max"]  # retracted, at rest
+    # retracted to the bound, at rest (the braking approaches it geometrically)
+    assert np.ptp(end) < 1e-6 and abs(end[-1] + scenario.supervisor["x_f_max"]) < 1e-6
     assert np.max(r.window("F", 4.5, 5.0)) == 0.0  # off the surface
     unsupervised = run(load("fault-stiffness-jump", ["supervisor.F_stop=1e9"]))
     assert np.max(unsupervised["F"]) > 10 * F_stop  # the paper's gains are unstable there
