@@ -274,3 +274,85 @@ def test_stiffness_jump_is_stopped_near_the_threshold_in_a_safe_state():
     assert np.max(r.window("F", 4.5, 5.0)) == 0.0  # off the surface
     unsupervised = run(load("fault-stiffness-jump", ["supervisor.F_stop=1e9"]))
     assert np.max(unsupervised["F"]) > 10 * F_stop  # the paper's gains are unstable there
+
+
+def test_adaptive_gains_are_kept_within_bounds_by_projection():
+    """MRAC on the soft surface drives beta to -0.02; bounded at -0.01, it stops there."""
+    bounded = run(load("paper-6.2", ["supervisor.gain_bounds=[['beta', -0.01, 0.05]]"]))
+    free = run(load("paper-6.2"))
+    assert np.min(free["beta"]) < -0.019
+    step = np.max(np.abs(np.diff(free["beta"])))  # one sample's adaptation at most
+    assert np.min(bounded["beta"]) >= -0.01 - step
+    assert np.max(bounded["beta"]) <= 0.05
+    assert bounded.at("beta", 5.0) == pytest.approx(-0.01, abs=step)
+    with pytest.raises(ValueError, match="no gain 'gamma'"):
+        Supervisor(free_mrac(), SupervisorParams(dt=DT, gain_bounds=(("gamma", 0.0, 1.0),)))
+
+
+def free_mrac():
+    return COMPENSATORS["mrac"].build(dt=DT, **COMPENSATORS["mrac"].example)
+
+
+@pytest.mark.parametrize(
+    "name", ["fault-stiffness-jump", "fault-contact-loss", "fault-dropout", "fault-nonfinite"]
+)
+def test_fault_scenarios_record_faults_peak_force_and_rate(tmp_path, name):
+    from click.testing import CliRunner
+
+    from compliant.cli import cli
+
+    result = CliRunner().invoke(cli, ["run", name, "--out", str(tmp_path), "--no-plot"])
+    assert result.exit_code == 0, result.output
+    import json
+
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert isinstance(summary["faults"], list)
+    assert summary["peak_force"] > 0 and 0 < summary["peak_x_f_rate"] <= 2.0 + 1e-9
+    assert bool(summary["faults"]) == (name in ("fault-stiffness-jump", "fault-nonfinite"))
+
+
+def model_classes():
+    from compliant.arm import ArmParams
+    from compliant.models import (
+        FaultParams,
+        ForceSensorParams,
+        ProfileParams,
+        ProximitySensorParams,
+        ServoAxisParams,
+        SurfaceParams,
+        VirtualSurfaceParams,
+    )
+
+    return {
+        ServoAxisParams: dict(J_m=400.0, B_m=4000.0, K_m=1e4),
+        SurfaceParams: {},
+        ForceSensorParams: {},
+        ProximitySensorParams: {},
+        ProfileParams: {},
+        VirtualSurfaceParams: {},
+        FaultParams: {},
+        ArmParams: {},
+        SupervisorParams: dict(dt=DT),
+    }
+
+
+MODEL_CLASSES = model_classes()
+JUNK = st.one_of(
+    st.floats(),
+    st.integers(-3, 3),
+    st.text(max_size=2),
+    st.none(),
+    st.booleans(),
+    st.lists(st.floats(), max_size=3),
+)
+
+
+@settings(max_examples=3000, deadline=None)
+@given(st.sampled_from(sorted(MODEL_CLASSES, key=lambda c: c.__name__)), st.data())
+def test_every_model_constructor_refuses_bad_values_cleanly(cls, data):
+    from dataclasses import fields
+
+    base = MODEL_CLASSES[cls]
+    name = data.draw(st.sampled_from([f.name for f in fields(cls)]))
+    with contextlib.suppress(ValueError, TypeError):
+        cls(**{**base, name: data.draw(JUNK)})

@@ -44,6 +44,11 @@ class SupervisorParams:
     toward the surface at ``approach_speed`` (or holds, if that is ``inf``). The first
     ``tare_samples`` samples, taken in free space, are averaged into a bias that is
     subtracted from every later one; ``x_f`` holds meanwhile.
+
+    ``gain_bounds``: ``((name, low, high), ...)`` for adaptive gains of the compensator's
+    state (``beta``, ``alpha``, ``g``, ``k_p``, ``k_d``, ``k_v``). Projection: a sample whose
+    adaptation would carry a gain out of its bounds does not integrate (the compensator's
+    integrals are held), so a gain is never driven further out than one sample's step.
     """
 
     dt: float
@@ -58,6 +63,7 @@ class SupervisorParams:
     contact_force: float = 0.0
     approach_speed: float = math.inf
     tare_samples: int = 0
+    gain_bounds: tuple[tuple[str, float, float], ...] = ()
 
     def __post_init__(self) -> None:
         check_params(
@@ -78,6 +84,11 @@ class SupervisorParams:
             raise ValueError(
                 f"SupervisorParams.stop must be 'hold' or 'retract', got {self.stop!r}"
             )
+        for i, bound in enumerate(self.gain_bounds):
+            if len(bound) != 3 or not isinstance(bound[0], str) or not bound[1] < bound[2]:
+                raise ValueError(
+                    f"SupervisorParams.gain_bounds[{i}] must be (name, low < high), got {bound!r}"
+                )
         for name in ("max_dropped", "tare_samples"):
             value = getattr(self, name)
             if not isinstance(value, int) or isinstance(value, bool) or value < 0:
@@ -159,6 +170,15 @@ class Supervisor(Compensator):
         self.params = compensator.params
         self._retract = -1.0 if compensator.mode == "admittance" else 1.0  # away from the surface
         self._F_index = compensator.inputs.index("F")
+        for name, _, _ in params.gain_bounds:
+            if name not in compensator.integrals and not hasattr(compensator.state, name):
+                raise ValueError(
+                    f"Supervisor: {type(compensator).__name__} has no gain {name!r} to bound"
+                )
+            if not compensator.integrals:
+                raise ValueError(
+                    f"Supervisor: {type(compensator).__name__} adapts nothing by integration"
+                )
         self.supervision = SupervisorState()
         self._old: Compensator | None = None  # the compensator before a retune, for one sample
         self._blend_samples = 1
@@ -269,7 +289,10 @@ class Supervisor(Compensator):
                         target = s.x_f + p.approach_speed * p.dt
                 else:
                     state = self.inner.state
-                    frozen = {name: getattr(state, name) for name in self.inner.integrals}
+                    frozen = {
+                        name: getattr(state, name)
+                        for name in (*self.inner.integrals, *(b[0] for b in p.gain_bounds))
+                    }
                     args = list(inputs)
                     args[self._F_index] = F
                     target = self._compensate(args)
@@ -278,7 +301,12 @@ class Supervisor(Compensator):
         s.x_f, s.rate = limit_command(
             target, s.x_f, s.rate, p.dt, p.x_f_max, p.rate_max, p.accel_max
         )
-        if frozen and s.x_f != target:  # the command was limited: hold the integrals (anti-windup)
+        outward = frozen is not None and any(
+            (value > hi and value > frozen[name]) or (value < lo and value < frozen[name])
+            for name, lo, hi in p.gain_bounds
+            for value in (getattr(self.inner.state, name),)
+        )
+        if frozen and (s.x_f != target or outward):  # anti-windup and projection: hold integrals
             state = self.inner.state
             for name, value in frozen.items():
                 setattr(state, name, value)
