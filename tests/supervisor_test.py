@@ -356,3 +356,18 @@ def test_every_model_constructor_refuses_bad_values_cleanly(cls, data):
     name = data.draw(st.sampled_from([f.name for f in fields(cls)]))
     with contextlib.suppress(ValueError, TypeError):
         cls(**{**base, name: data.draw(JUNK)})
+
+
+def test_the_supervisor_wraps_proximity_and_cartesian_compensators():
+    from compliant.control import PID, CartesianCompliance, CollisionAvoidance, PIDParams
+
+    avoid = Supervisor(
+        CollisionAvoidance(PID(PIDParams(DT, 4.0, 0.0, 0.1)), F_T=5.0),
+        SupervisorParams(dt=DT, rate_max=2.0),
+    )
+    assert avoid.step(3.0) == 0.0 and avoid.step(9.0) < 0.0 and avoid.step(float("nan")) < 0.0
+    assert avoid.faulted
+    cart = CartesianCompliance({"y": supervised(rate_max=1.0), "x": supervised(rate_max=0.5)})
+    for _ in range(100):
+        offset = cart.step(np.array([0.0, 0.0, 0.0]), F_r=np.array([10.0, 10.0, 0.0]))
+    assert offset[1] == pytest.approx(0.1) and offset[0] == pytest.approx(0.05)  # rate-limited
