@@ -27,9 +27,9 @@ class NonFiniteInputError(ValueError):
 def require_finite(value: Any, name: str) -> None:
     """Raise :class:`NonFiniteInputError` unless ``value`` (float or array) is finite.
 
-    Cheap on the hot path: one subtraction for a Python float.
+    Cheap on the hot path: one subtraction for a Python (or numpy) float.
     """
-    if value.__class__ is float:
+    if isinstance(value, float):  # also numpy's float64
         if value - value == 0.0:
             return
     elif np.all(np.isfinite(value)):

@@ -34,6 +34,8 @@ class InverseKinematics:
         self._target_quat = np.zeros(4)
         self._err = np.zeros(6)
         self._local = np.zeros(3)
+        self._JJt = np.zeros((6, 6))
+        self._y = np.zeros(6)
 
     def pose(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Site position and rotation matrix at joint angles ``q``."""
@@ -69,9 +71,12 @@ class InverseKinematics:
             mujoco.mju_mat2Quat(self._quat, d.site_xmat[self.site])
             mujoco.mju_subQuat(self._local, self._target_quat, self._quat)  # in the site frame
             self._err[3:] = d.site_xmat[self.site].reshape(3, 3) @ self._local
-            JJt = jac @ jac.T
+            JJt = self._JJt
+            np.matmul(jac, jac.T, out=JJt)
             JJt.flat[::7] += self.damping2
             null = k_null * (q_rest - q)
-            q += jac.T @ np.linalg.solve(JJt, self._err - jac @ null) + null
+            mujoco.mju_cholFactor(JJt, 0.0)  # SPD: J J^T + lambda^2 I
+            mujoco.mju_cholSolve(self._y, JJt, self._err - jac @ null)
+            q += jac.T @ self._y + null
             np.clip(q, self.lower, self.upper, out=q)
         return q

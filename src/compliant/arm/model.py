@@ -148,7 +148,7 @@ class Arm:
     def apply_tip_force(self, force_lbf: tuple[float, float, float] | np.ndarray) -> None:
         """An external force (lbf, world frame) at the tool tip, as a wrench at the tool's COM."""
         d = self.data
-        f = np.asarray(force_lbf) * LBF
+        f = np.asarray(force_lbf, dtype=float) * LBF
         r = d.site_xpos[self.tip] - d.xipos[self.tool]
         d.xfrc_applied[self.tool, :3] = f
         d.xfrc_applied[self.tool, 3:] = (
