@@ -1,6 +1,7 @@
 """The supervisor: command limits, sensor faults, the force stop; fault injection; fuzzing."""
 
 import contextlib
+import itertools
 import math
 
 import numpy as np
@@ -371,3 +372,22 @@ def test_the_supervisor_wraps_proximity_and_cartesian_compensators():
     for _ in range(100):
         offset = cart.step(np.array([0.0, 0.0, 0.0]), F_r=np.array([10.0, 10.0, 0.0]))
     assert offset[1] == pytest.approx(0.1) and offset[0] == pytest.approx(0.05)  # rate-limited
+
+
+def test_fault_injector_delay_jitter_drift_bursts_and_windows():
+    delayed = FaultInjector(FaultParams(delay=3), DT)
+    out = [delayed.apply(k, float(k)) for k in range(10)]
+    assert out[:3] == [(None, -1)] * 3 and out[5] == (2.0, 2)  # 3 samples late, old counter
+    jittery = FaultInjector(FaultParams(jitter=4, seed=2), DT)
+    counters = [jittery.apply(k, float(k))[1] for k in range(500)]
+    assert any(b <= a for a, b in itertools.pairwise(counters))  # stale ones occur
+    drift = FaultInjector(FaultParams(drift=2.0), DT)
+    last = [drift.apply(k, 5.0) for k in range(1001)][-1]
+    assert last == (pytest.approx(7.0), 1000)  # 2 lb/s for 1 s
+    burst = FaultInjector(FaultParams(bursts=((0.1, 0.2, 1.0),), seed=1), DT)
+    values = [burst.apply(k, 0.0)[0] for k in range(300)]
+    assert np.std(values[100:200]) > 0.5 and np.all(np.array(values[:100]) == 0.0)
+    window = FaultInjector(FaultParams(drop_windows=((0.01, 0.02),)), DT)
+    assert [window.apply(k, 1.0)[0] for k in range(9, 12)] == [1.0, None, None]
+    with pytest.raises(ValueError, match="drop_rate"):
+        FaultParams(drop_rate=1.5)

@@ -82,8 +82,8 @@ class FaultInjector:
         dropped = (p.drop_rate and float(self._rng.random()) < p.drop_rate) or any(
             t0 <= t < t1 for t0, t1 in p.drop_windows
         )
-        source = k - late
-        if dropped or source < 0:
+        index = len(self._history) - 1 - late
+        if dropped or index < 0:
             return None, self._delivered
-        self._delivered = source
-        return self._history[source], source
+        self._delivered = k - late
+        return self._history[index], k - late
