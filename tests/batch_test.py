@@ -1,0 +1,103 @@
+"""The batch engine against the scalar loop, loop by loop, on random parameter sets."""
+
+import numpy as np
+import pytest
+
+from compliant.control import AdaptivePI, AdaptivePIParams, MRACompliance, MRACParams
+from compliant.control.registry import COMPENSATORS
+from compliant.models import (
+    ForceSensor,
+    ForceSensorParams,
+    ServoAxis,
+    ServoAxisParams,
+    Surface,
+    SurfaceParams,
+)
+from compliant.sim import simulate
+from compliant.sim.batch import BatchPlant, simulate_batch
+
+DT, N, SAMPLES = 1e-3, 16, 3001
+
+
+def random_loops(seed):
+    rng = np.random.default_rng(seed)
+    k_en = 10 ** rng.uniform(1, 3, N)
+    c_e = np.where(rng.random(N) < 0.5, 10.0, 0.0)
+    t_change = rng.uniform(0.5, 2.5, N)
+    k_after = k_en * rng.uniform(0.25, 4.0, N)
+    b = rng.uniform(20, 60, N)
+    servo = [ServoAxisParams.from_ab(10.0, float(bi), 1e4) for bi in b]
+    surfaces = [
+        SurfaceParams(x_e=0.0, k_en=float(k), c_e=float(c), changes=((float(tc), float(ka)),))
+        for k, c, tc, ka in zip(k_en, c_e, t_change, k_after, strict=True)
+    ]
+    t = np.arange(SAMPLES) * DT
+    k_e = np.stack([Surface(s).stiffness(t) for s in surfaces], axis=1)
+    plant = BatchPlant(
+        np.array([s.J_m for s in servo]),
+        np.array([s.B_m for s in servo]),
+        np.array([s.K_m for s in servo]),
+        np.zeros(N),
+        c_e,
+        k_e,
+    )
+    return rng, servo, surfaces, plant
+
+
+def scalar_run(compensator, servo, surface, x_r, F_r):
+    axis = ServoAxis(servo, Surface(surface), DT)
+    return simulate(
+        compensator,
+        axis,
+        ForceSensor(ForceSensorParams(), DT),
+        x_r=x_r,
+        F_r=F_r,
+        F_target=0.0 if F_r is None else None,
+    )
+
+
+@pytest.mark.parametrize("seed", [1, 2, 3])
+def test_adaptive_pi_batch_equals_scalar_runs(seed):
+    rng, servo, surfaces, plant = random_loops(seed)
+    k_p0, k_i = rng.uniform(0.002, 0.006, N), rng.uniform(0.02, 0.1, N)
+    alpha = rng.uniform(0.0, 2e-4, N)
+    t = np.arange(SAMPLES) * DT
+    F_r = np.where(t < 1, 5 * (1 - np.cos(np.pi * t)), 10.0)
+    batch = simulate_batch(
+        AdaptivePI(AdaptivePIParams(DT, k_p0, k_i, alpha)),
+        plant,
+        x_r=np.full((SAMPLES, N), 0.2),
+        F_r=np.repeat(F_r[:, None], N, 1),
+    )
+    for i in range(N):
+        pi = AdaptivePI(AdaptivePIParams(DT, float(k_p0[i]), float(k_i[i]), float(alpha[i])))
+        r = scalar_run(pi, servo[i], surfaces[i], np.full(SAMPLES, 0.2), F_r)
+        np.testing.assert_allclose(batch["F"][:, i], r["F"], rtol=0, atol=1e-9)
+        np.testing.assert_allclose(batch["k_p"][:, i], r["k_p"], rtol=0, atol=1e-9)
+
+
+def test_mrac_batch_equals_scalar_runs():
+    rng, servo, surfaces, plant = random_loops(4)
+    base = COMPENSATORS["mrac"].example
+    lam = base["lambda1"] * rng.uniform(0.5, 1.5, N)
+    batch = simulate_batch(
+        MRACompliance(MRACParams(dt=DT, **{**base, "lambda1": lam})),
+        plant,
+        x_r=np.full((SAMPLES, N), 0.2),
+    )
+    for i in range(N):
+        mrac = MRACompliance(MRACParams(dt=DT, **{**base, "lambda1": float(lam[i])}))
+        r = scalar_run(mrac, servo[i], surfaces[i], np.full(SAMPLES, 0.2), None)
+        np.testing.assert_allclose(batch["F"][:, i], r["F"], rtol=0, atol=1e-9)
+        np.testing.assert_allclose(batch["beta"][:, i], r["beta"], rtol=0, atol=1e-12)
+
+
+def test_batch_refuses_what_it_cannot_run():
+    _, _, _, plant = random_loops(5)
+    velocity = COMPENSATORS["adaptive-pid-velocity"]
+    with pytest.raises(TypeError, match="batch runs take"):
+        simulate_batch(velocity.build(dt=DT, **velocity.example), plant, x_r=np.zeros((SAMPLES, N)))
+    with pytest.raises(ValueError, match="needs F_r"):
+        simulate_batch(
+            AdaptivePI(AdaptivePIParams(DT, 0.004, 0.1, 1e-4)), plant, x_r=np.zeros((SAMPLES, N))
+        )
