@@ -102,6 +102,72 @@ def run_command(scenario: str, out: Path, overrides: tuple[str, ...], plot: bool
     click.echo(f"wrote {folder}/timeseries.csv and summary.json")
 
 
+@cli.command("campaign")
+@click.argument("campaign")
+@click.option("--out", "out", required=True, type=click.Path(path_type=Path), help="Output folder.")
+@click.option(
+    "--workers", type=int, default=None, help="Run on a local Dask cluster of N processes."
+)
+@click.option(
+    "--scheduler", default=None, metavar="ADDRESS", help="Run on an existing Dask scheduler."
+)
+@_user_errors
+def campaign_command(campaign: str, out: Path, workers: int | None, scheduler: str | None) -> None:
+    """Run CAMPAIGN (built-in or file): results.parquet, figures and a summary in --out."""
+    from rich.progress import Progress
+
+    from .campaign import STABILITY_CRITERION, chunks_of, load_campaign, run_campaign
+    from .campaign.figures import plot_metrics, plot_stability_map
+    from .report.outputs import prepare_out, write_atomic, write_json
+
+    if workers is not None and workers < 1:
+        raise ValueError(f"--workers must be >= 1, got {workers}")
+    spec = load_campaign(campaign)
+    folder = prepare_out(out)
+    total = len(chunks_of(spec))
+    with Progress(transient=True) as progress:
+        task = progress.add_task(f"{spec.name}: chunks", total=total)
+        progress.update(
+            task,
+            completed=sum(1 for _ in (folder / "chunks").glob("*.parquet"))
+            if (folder / "chunks").is_dir()
+            else 0,
+        )
+        results = run_campaign(
+            spec,
+            folder,
+            workers=workers,
+            scheduler=scheduler,
+            on_chunk=lambda _: progress.advance(task),
+        )
+    axis = spec.axes[0]
+    write_atomic(
+        folder / "metrics.png", functools.partial(plot_metrics, results, axis, title=spec.name)
+    )
+    write_atomic(
+        folder / "stability.png",
+        functools.partial(plot_stability_map, results, axis, title=spec.name),
+    )
+    per_controller: dict[str, Any] = {}
+    summary = {
+        "campaign": spec.name,
+        "runs": len(results),
+        "stability_criterion": STABILITY_CRITERION,
+        "controllers": per_controller,
+    }
+    for controller, group in results.groupby("controller", sort=False):
+        g = group.sort_values(axis)
+        unstable = g[~g["stable"]]
+        first = float(unstable[axis].min()) if len(unstable) else None
+        per_controller[str(controller)] = {
+            "stable_runs": int(g["stable"].sum()),
+            "runs": len(g),
+            f"first_unstable_{axis}": first,
+        }
+    write_json(folder / "summary.json", summary)
+    click.echo(f"wrote {folder}/results.parquet ({len(results)} runs), metrics.png, stability.png")
+
+
 def _write_proximity_figure(path: Path, result: Any, scenario: Any, title: str) -> None:
     """Path against the surface, distance or clearance, and the virtual force."""
     from .models import MM_PER_IN

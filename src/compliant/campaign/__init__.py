@@ -1,0 +1,17 @@
+"""Robustness campaigns: many runs over stiffness (and any other field), their metrics."""
+
+from .metrics import STABILITY_CRITERION, metrics
+from .runner import chunks_of, run_campaign, run_chunk
+from .spec import Campaign, Controller, builtin_campaigns, load_campaign
+
+__all__ = [
+    "STABILITY_CRITERION",
+    "Campaign",
+    "Controller",
+    "builtin_campaigns",
+    "chunks_of",
+    "load_campaign",
+    "metrics",
+    "run_campaign",
+    "run_chunk",
+]

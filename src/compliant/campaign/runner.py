@@ -1,0 +1,183 @@
+"""Running a campaign: chunks of runs on the batch engine, in process or on Dask.
+
+A chunk is a slice of one controller's runs, stepped together by
+:func:`compliant.sim.batch.simulate_batch`. Each finished chunk is written to
+``DIR/chunks/<id>.parquet`` under a temporary name and renamed, so a half-written chunk is
+never taken for a finished one; started again with the same ``DIR``, a campaign runs only
+the chunks that are missing. ``DIR/results.parquet`` is then all chunks in run order.
+"""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from ..control.adaptive_compliance import TargetModel
+from ..control.registry import COMPENSATORS
+from ..models import Surface
+from ..scenarios import Scenario, ScenarioError, load, signals
+from ..sim.batch import BatchPlant, simulate_batch
+from ..sim.result import GAIN_SIGNALS
+from .metrics import metrics
+from .spec import Campaign
+
+__all__ = ["chunks_of", "run_campaign", "run_chunk"]
+
+
+def chunks_of(campaign: Campaign) -> dict[str, list[dict[str, Any]]]:
+    """The campaign's runs cut into chunks, by a stable id ``<controller>-<chunk>``."""
+    out: dict[str, list[dict[str, Any]]] = {}
+    runs = campaign.runs()
+    for ci, c in enumerate(campaign.controllers):
+        mine = [r for r in runs if r["controller"] == c.name]
+        for k in range(0, len(mine), campaign.chunk_size):
+            out[f"{ci:02d}-{k // campaign.chunk_size:05d}"] = mine[k : k + campaign.chunk_size]
+    return out
+
+
+def _scenario(campaign: Campaign, run: dict[str, Any]) -> Scenario:
+    point = {key: run[key] for key in campaign.axes}
+    scenario = load(
+        next(c.scenario for c in campaign.controllers if c.name == run["controller"]),
+        campaign.scenario_overrides(run["controller"], point),
+    )
+    if scenario.axis is None or scenario.proximity is not None or scenario.supervisor is not None:
+        raise ScenarioError(
+            f"{scenario.name}: campaigns run one-axis contact scenarios, unsupervised"
+        )
+    if scenario.faults.active or scenario.sweep is not None:
+        raise ScenarioError(f"{scenario.name}: campaigns take no [faults] or [sweep]")
+    return scenario
+
+
+def _stack(values: list[Any]) -> Any:
+    first = values[0]
+    return first if all(v == first for v in values) else np.array(values, dtype=float)
+
+
+def run_chunk(campaign: Campaign, runs: list[dict[str, Any]]) -> pd.DataFrame:
+    """Simulate one chunk (one controller) and return a row of metrics per run."""
+    scenarios = [_scenario(campaign, r) for r in runs]
+    base = scenarios[0]
+    if any(s.dt != base.dt or s.duration != base.duration for s in scenarios):
+        raise ScenarioError(f"{base.name}: a chunk's runs must share dt and duration")
+    entry = COMPENSATORS[base.controller_type]
+    params = {key: _stack([s.controller[key] for s in scenarios]) for key in base.controller}
+    compensator = entry.build(dt=base.dt, **params)
+    sig = [signals(s) for s in scenarios]
+    t = sig[0]["t"]
+    x_r = np.stack([g["x_r"] for g in sig], axis=1)
+    F_r = np.stack([g["F_r"] for g in sig], axis=1) if "F_r" in sig[0] else None
+    axes = [s.axis for s in scenarios]
+    surfaces = [s.surface for s in scenarios]
+    plant = BatchPlant(
+        np.array([a.J_m for a in axes if a]),
+        np.array([a.B_m for a in axes if a]),
+        np.array([a.K_m for a in axes if a]),
+        np.array([p.x_e for p in surfaces]),
+        np.array([p.c_e for p in surfaces]),
+        np.stack(
+            [
+                np.broadcast_to(Surface(p).stiffness(t, g["s"]), t.shape)
+                for p, g in zip(surfaces, sig, strict=True)
+            ],
+            axis=1,
+        ),
+    )
+    x0 = np.array(
+        [s.reference.x0 if s.reference.x0 is not None else s.surface.x_e for s in scenarios]
+    )
+    out = simulate_batch(compensator, plant, x_r=x_r, F_r=F_r, x0=x0)
+    if F_r is not None:
+        target = F_r
+    elif "F_m" in out:
+        target = out["F_m"]
+    else:
+        target = np.stack(
+            [
+                TargetModel(
+                    s.target.tau_m, s.target.k_m, s.target.k_d, s.target.k_s, s.dt
+                ).response(x_r[:, i] - s.surface.x_e)
+                for i, s in enumerate(scenarios)
+                if s.target
+            ],
+            axis=1,
+        )
+    rows = []
+    for i, run in enumerate(runs):
+        row = {**run, **metrics(t, out["F"][:, i], target[:, i])}
+        for gain in GAIN_SIGNALS:
+            if gain in out:
+                row[f"final_{gain}"] = float(out[gain][-1, i])
+        rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def _write_atomic(frame: pd.DataFrame, path: Path) -> None:
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    os.close(fd)
+    try:
+        frame.to_parquet(tmp, index=False)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def run_campaign(
+    campaign: Campaign,
+    out: str | Path,
+    *,
+    workers: int | None = None,
+    scheduler: str | None = None,
+    on_chunk: Callable[[str], None] | None = None,
+) -> pd.DataFrame:
+    """Run the chunks ``out/chunks`` lacks (in process, or on Dask), then write
+    ``out/results.parquet``. ``workers`` starts a local Dask cluster of that many
+    processes; ``scheduler`` uses an existing one. ``on_chunk(id)`` follows progress."""
+    out = Path(out)
+    folder = out / "chunks"
+    folder.mkdir(parents=True, exist_ok=True)
+    todo = {
+        cid: runs
+        for cid, runs in chunks_of(campaign).items()
+        if not (folder / f"{cid}.parquet").exists()
+    }
+
+    def done(cid: str, frame: pd.DataFrame) -> None:
+        _write_atomic(frame, folder / f"{cid}.parquet")
+        if on_chunk is not None:
+            on_chunk(cid)
+
+    if todo and (workers or scheduler):
+        from dask.distributed import Client, LocalCluster, as_completed
+
+        cluster = (
+            None
+            if scheduler
+            else LocalCluster(
+                n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=":0"
+            )
+        )
+        with Client(scheduler or cluster) as client:
+            futures = {
+                client.submit(run_chunk, campaign, runs, pure=False): cid
+                for cid, runs in todo.items()
+            }
+            for future in as_completed(futures):
+                done(futures[future], future.result())
+        if cluster is not None:
+            cluster.close()
+    else:
+        for cid, runs in todo.items():
+            done(cid, run_chunk(campaign, runs))
+    frames = [pd.read_parquet(folder / f"{cid}.parquet") for cid in sorted(chunks_of(campaign))]
+    results = pd.concat(frames, ignore_index=True).sort_values("run", ignore_index=True)
+    _write_atomic(results, out / "results.parquet")
+    return results

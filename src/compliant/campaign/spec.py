@@ -1,0 +1,173 @@
+"""Campaign files (TOML): controllers on base scenarios, and the axes to vary.
+
+::
+
+    name = "paper-uniformity"
+    duration = 30.0                 # optional: overrides every base scenario's
+    chunk_size = 100                # runs per chunk (the unit of work and of resumption)
+
+    [axes."environment.k_en"]       # any scenario field, by its dotted key
+    log = [1.0, 1.0e5, 200]         # or linear = [lo, hi, n], or values = [...]
+
+    [design]
+    kind = "grid"                   # or "random": `samples` draws (seeded) within the axes
+
+    [[controllers]]
+    name = "adaptive PI"
+    scenario = "paper-6.1"          # a built-in or a file
+    set = ["environment.changes=[]"]
+
+Every run is one controller with one point of the design; its scenario is the base with
+the controller's ``set`` and the point's values applied, and validated as any scenario.
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..scenarios import ScenarioError, load
+
+__all__ = ["Campaign", "Controller", "builtin_campaigns", "load_campaign"]
+
+
+@dataclass(frozen=True)
+class Controller:
+    """One controller of a campaign: a name, a base scenario and its overrides."""
+
+    name: str
+    scenario: str
+    overrides: tuple[str, ...]
+
+
+@dataclass(frozen=True)
+class Campaign:
+    """A validated campaign: its controllers and the design's points (one dict a point)."""
+
+    name: str
+    description: str
+    duration: float | None
+    chunk_size: int
+    controllers: tuple[Controller, ...]
+    axes: tuple[str, ...]
+    points: tuple[dict[str, Any], ...]
+
+    def runs(self) -> list[dict[str, Any]]:
+        """Every run: ``run`` index, ``controller`` and the varied values, in a fixed order."""
+        out: list[dict[str, Any]] = []
+        for c in self.controllers:
+            for point in self.points:
+                out.append({"run": len(out), "controller": c.name, **point})
+        return out
+
+    def scenario_overrides(self, controller: str, point: dict[str, Any]) -> list[str]:
+        """The ``--set`` list that makes one run's scenario from its controller's base."""
+        c = next(c for c in self.controllers if c.name == controller)
+        extra = [f"duration={self.duration!r}"] if self.duration is not None else []
+        return [*c.overrides, *extra, *(f"{key}={value!r}" for key, value in point.items())]
+
+
+def builtin_campaigns() -> list[str]:
+    """The campaigns shipped with the package."""
+    root = resources.files("compliant.campaign") / "data"
+    return sorted(p.name[: -len(".toml")] for p in root.iterdir() if p.name.endswith(".toml"))
+
+
+def _axis_values(
+    key: str, table: Any, design: str, samples: int, rng: np.random.Generator
+) -> np.ndarray:
+    if not isinstance(table, dict) or len(table) != 1:
+        raise ScenarioError(
+            f"axes.{key}: expected one of log = [lo, hi, n], linear = [...], values = [...]"
+        )
+    ((kind, spec),) = table.items()
+    if kind == "values":
+        if not isinstance(spec, list) or not spec:
+            raise ScenarioError(f"axes.{key}.values: expected a non-empty array")
+        return np.asarray(spec) if design == "grid" else rng.choice(np.asarray(spec), samples)
+    if kind not in ("log", "linear") or not isinstance(spec, list) or len(spec) != 3:
+        raise ScenarioError(f"axes.{key}: expected log = [lo, hi, n] or linear = [lo, hi, n]")
+    lo, hi, n = spec
+    if not (isinstance(n, int) and n >= 1 and all(isinstance(v, int | float) for v in (lo, hi))):
+        raise ScenarioError(f"axes.{key}.{kind}: lo, hi must be numbers and n an integer >= 1")
+    if kind == "log" and not (lo > 0 and hi > 0):
+        raise ScenarioError(f"axes.{key}.log: the bounds must be > 0")
+    if design == "grid":
+        return np.geomspace(lo, hi, n) if kind == "log" else np.linspace(lo, hi, n)
+    u = rng.random(samples)
+    return (
+        np.exp(np.log(lo) + u * (np.log(hi) - np.log(lo))) if kind == "log" else lo + u * (hi - lo)
+    )
+
+
+def load_campaign(name_or_path: str) -> Campaign:
+    """A built-in campaign by name, or a campaign TOML file by path."""
+    if name_or_path in builtin_campaigns():
+        text = (resources.files("compliant.campaign") / "data" / f"{name_or_path}.toml").read_text()
+    elif Path(name_or_path).is_file():
+        text = Path(name_or_path).read_text()
+    else:
+        raise ScenarioError(
+            f"unknown campaign {name_or_path!r}: not a built-in "
+            f"({', '.join(builtin_campaigns())}) nor a file"
+        )
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ScenarioError(f"{name_or_path}: invalid TOML: {exc}") from None
+    allowed = {"name", "description", "duration", "chunk_size", "axes", "design", "controllers"}
+    for key in data:
+        if key not in allowed:
+            raise ScenarioError(f"{key}: unknown key (allowed: {', '.join(sorted(allowed))})")
+    design = data.get("design", {})
+    kind = design.get("kind", "grid")
+    if kind not in ("grid", "random"):
+        raise ScenarioError(f"design.kind: expected 'grid' or 'random', got {kind!r}")
+    samples = design.get("samples", 0)
+    if kind == "random" and not (isinstance(samples, int) and samples >= 1):
+        raise ScenarioError("design.samples: a random design needs an integer >= 1")
+    rng = np.random.default_rng(design.get("seed", 0))
+    axes = data.get("axes", {})
+    if not isinstance(axes, dict) or not axes:
+        raise ScenarioError("axes: a campaign needs at least one axis to vary")
+    values = {key: _axis_values(key, table, kind, samples, rng) for key, table in axes.items()}
+    if kind == "grid":
+        mesh = np.meshgrid(*values.values(), indexing="ij")
+        points = [
+            dict(zip(values, (m.flat[i].item() for m in mesh), strict=True))
+            for i in range(mesh[0].size)
+        ]
+    else:
+        points = [{key: v[i].item() for key, v in values.items()} for i in range(samples)]
+    controllers = []
+    for i, table in enumerate(data.get("controllers", [])):
+        if not isinstance(table, dict) or "name" not in table or "scenario" not in table:
+            raise ScenarioError(f"controllers[{i}]: needs a name and a scenario")
+        c = Controller(str(table["name"]), str(table["scenario"]), tuple(table.get("set", [])))
+        load(c.scenario, list(c.overrides))  # fail now, with the key, not in a worker
+        controllers.append(c)
+    if not controllers:
+        raise ScenarioError("controllers: a campaign needs at least one controller")
+    duration = data.get("duration")
+    if duration is not None and not (
+        isinstance(duration, int | float) and math.isfinite(duration) and duration > 0
+    ):
+        raise ScenarioError(f"duration: expected a number > 0, got {duration!r}")
+    chunk = data.get("chunk_size", 100)
+    if not (isinstance(chunk, int) and chunk >= 1):
+        raise ScenarioError(f"chunk_size: expected an integer >= 1, got {chunk!r}")
+    return Campaign(
+        str(data.get("name", name_or_path)),
+        str(data.get("description", "")),
+        None if duration is None else float(duration),
+        chunk,
+        tuple(controllers),
+        tuple(values),
+        tuple(points),
+    )

@@ -1,0 +1,131 @@
+"""Campaigns: metrics, chunked runs that resume, Dask, and the paper-uniformity study."""
+
+import json
+import math
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from compliant.analysis import k_e_max_continuous, linearise
+from compliant.campaign import chunks_of, load_campaign, metrics, run_campaign
+from compliant.control import PIDParams
+from compliant.scenarios import ScenarioError, load
+
+SMALL = """
+name = "small"
+duration = 2.0
+chunk_size = 3
+[axes."environment.k_en"]
+log = [10.0, 1000.0, 4]
+[[controllers]]
+name = "adaptive PI"
+scenario = "paper-6.1"
+set = ["environment.changes=[]"]
+[[controllers]]
+name = "MRAC"
+scenario = "paper-6.2"
+set = ["environment.changes=[]"]
+"""
+
+
+@pytest.fixture
+def small(tmp_path):
+    path = tmp_path / "small.toml"
+    path.write_text(SMALL)
+    return load_campaign(str(path))
+
+
+def test_metrics_of_a_first_order_response():
+    tau, t = 0.2, np.arange(0, 5.0, 1e-4)
+    F = 10.0 * (1 - np.exp(-t / tau))
+    m = metrics(t, F, np.full_like(t, 10.0))
+    assert m["stable"] and m["overshoot"] == 0.0
+    assert m["rise_time"] == pytest.approx(tau * math.log(9), abs=2e-4)
+    assert m["settling_time"] == pytest.approx(tau * math.log(50), abs=2e-4)
+    assert m["iae"] == pytest.approx(10 * tau, rel=1e-3)
+    growing = 10 + np.exp(0.5 * t) * np.sin(20 * t)
+    assert not metrics(t, growing, np.full_like(t, 10.0))["stable"]
+
+
+def test_chunks_and_runs(small):
+    assert len(small.runs()) == 8
+    chunks = chunks_of(small)
+    assert [len(c) for c in chunks.values()] == [3, 1, 3, 1]  # chunks never mix controllers
+
+
+def test_an_interrupted_campaign_resumes_to_the_same_results(small, tmp_path):
+    whole = run_campaign(small, tmp_path / "whole")
+
+    class KilledError(Exception):
+        pass
+
+    seen = []
+
+    def kill_after_two(cid):
+        seen.append(cid)
+        if len(seen) == 2:
+            raise KilledError
+
+    with pytest.raises(KilledError):
+        run_campaign(small, tmp_path / "resumed", on_chunk=kill_after_two)
+    chunks = tmp_path / "resumed" / "chunks"
+    assert len(list(chunks.glob("*.parquet"))) == 2
+    (chunks / ".00-00001.parquet.tmp").write_bytes(b"half a chunk")  # a crash mid-write
+    resumed = run_campaign(small, tmp_path / "resumed")
+    pd.testing.assert_frame_equal(resumed, whole)
+    assert pd.read_parquet(tmp_path / "resumed" / "results.parquet").equals(whole)
+
+
+DASK_NOISE = pytest.mark.filterwarnings(
+    "ignore::ResourceWarning", "ignore::pytest.PytestUnraisableExceptionWarning"
+)
+
+
+@DASK_NOISE
+def test_a_local_dask_cluster_gives_the_same_results(small, tmp_path):
+    pd.testing.assert_frame_equal(
+        run_campaign(small, tmp_path / "dask", workers=2), run_campaign(small, tmp_path / "local")
+    )
+
+
+def test_bad_campaigns_name_what_is_wrong(tmp_path):
+    with pytest.raises(ScenarioError, match="unknown campaign"):
+        load_campaign("no-such")
+    bad = tmp_path / "bad.toml"
+    bad.write_text(SMALL.replace("log = [10.0, 1000.0, 4]", "log = [0.0, 1000.0, 4]"))
+    with pytest.raises(ScenarioError, match="bounds must be > 0"):
+        load_campaign(str(bad))
+    bad.write_text(
+        SMALL.replace('set = ["environment.changes=[]"]', 'set = ["controller.k_q=1"]', 1)
+    )
+    with pytest.raises(ScenarioError, match=r"controller\.k_q: unknown key"):
+        load_campaign(str(bad))
+
+
+@pytest.mark.slow
+@DASK_NOISE
+def test_paper_uniformity_fixed_pi_limit_matches_the_analysis(tmp_path):
+    from click.testing import CliRunner
+
+    from compliant.cli import cli
+
+    result = CliRunner().invoke(
+        cli, ["campaign", "paper-uniformity", "--out", str(tmp_path), "--workers", "2"]
+    )
+    assert result.exit_code == 0, result.output
+    results = pd.read_parquet(tmp_path / "results.parquet")
+    assert len(results) == 1000
+    assert (results.groupby("controller").size() == 200).all()
+    pi = results[results["controller"] == "fixed PI"].sort_values("environment.k_en")
+    first = pi[~pi["stable"]]["environment.k_en"].min()
+    last = pi[pi["stable"] & (pi["environment.k_en"] < first)]["environment.k_en"].max()
+    axis = load("paper-6.1").axis
+    predicted = k_e_max_continuous(axis, linearise(PIDParams(1e-3, 0.004, 0.1), axis, 100.0))
+    assert math.sqrt(first * last) == pytest.approx(predicted, rel=0.05)
+    assert pi[pi["environment.k_en"] < 0.9 * predicted]["stable"].all()
+    assert not pi[pi["environment.k_en"] > 1.1 * predicted]["stable"].any()
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert summary["controllers"]["fixed PI"]["first_unstable_environment.k_en"] == first
+    for name in ("metrics.png", "stability.png"):
+        assert (tmp_path / name).stat().st_size > 10_000
