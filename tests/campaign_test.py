@@ -129,3 +129,14 @@ def test_paper_uniformity_fixed_pi_limit_matches_the_analysis(tmp_path):
     assert summary["controllers"]["fixed PI"]["first_unstable_environment.k_en"] == first
     for name in ("metrics.png", "stability.png"):
         assert (tmp_path / name).stat().st_size > 10_000
+
+
+def test_a_period_axis_makes_chunks_of_one_period_each(tmp_path):
+    path = tmp_path / "periods.toml"
+    path.write_text(
+        SMALL.replace("chunk_size = 3", "chunk_size = 10") + "[axes.dt]\nvalues = [0.001, 0.002]\n"
+    )
+    campaign = load_campaign(str(path))
+    assert all(len({r["dt"] for r in chunk}) == 1 for chunk in chunks_of(campaign).values())
+    results = run_campaign(campaign, tmp_path / "out")
+    assert len(results) == 16 and set(results["dt"]) == {0.001, 0.002}

@@ -12,8 +12,9 @@ __all__ = ["STABILITY_CRITERION", "metrics"]
 STABILITY_CRITERION = (
     "unstable if a signal is non-finite, if |F| exceeds 10 times the largest target, if the "
     "force is 0 (contact lost) at any sample of the last 20% of the run while the target is "
-    "positive, or if the peak |F - F_target| over the last 20% exceeds 1.05 times that over "
-    "the 20% before it and 1% of the final target (a growing oscillation)"
+    "positive, or if the peak-to-peak of F - F_target over the last 20% is above 5% of the "
+    "final target and more than 0.95 times that over the 20% before it (an oscillation that "
+    "grows or persists; a steady offset is not one)"
 )
 
 
@@ -35,9 +36,8 @@ def metrics(t: np.ndarray, F: np.ndarray, F_target: np.ndarray) -> dict[str, Any
         stable = False
     else:
         lost = target > 0 and bool(np.any(F[tail] <= 0.0))
-        growth = np.max(np.abs(error[tail])) > max(
-            1.05 * np.max(np.abs(error[before])), 0.01 * abs(target)
-        )
+        late = np.ptp(error[tail])  # the oscillation's size, not a steady offset
+        growth = late > 0.05 * abs(target) and late > 0.95 * np.ptp(error[before])
         stable = not lost and not growth
     out["stable"] = stable
     if not finite:

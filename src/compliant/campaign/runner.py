@@ -31,13 +31,22 @@ __all__ = ["chunks_of", "run_campaign", "run_chunk"]
 
 
 def chunks_of(campaign: Campaign) -> dict[str, list[dict[str, Any]]]:
-    """The campaign's runs cut into chunks, by a stable id ``<controller>-<chunk>``."""
+    """The campaign's runs cut into chunks, by a stable id ``<controller>-<chunk>``.
+
+    A chunk holds runs of one controller that share the control period (a ``dt`` axis
+    makes several groups), since the batch engine steps its loops together.
+    """
     out: dict[str, list[dict[str, Any]]] = {}
     runs = campaign.runs()
     for ci, c in enumerate(campaign.controllers):
-        mine = [r for r in runs if r["controller"] == c.name]
-        for k in range(0, len(mine), campaign.chunk_size):
-            out[f"{ci:02d}-{k // campaign.chunk_size:05d}"] = mine[k : k + campaign.chunk_size]
+        groups: dict[Any, list[dict[str, Any]]] = {}
+        for r in runs:
+            if r["controller"] == c.name:
+                groups.setdefault(r.get("dt"), []).append(r)
+        size = campaign.chunk_size
+        chunks = [g[k : k + size] for g in groups.values() for k in range(0, len(g), size)]
+        for k, chunk in enumerate(chunks):
+            out[f"{ci:02d}-{k:05d}"] = chunk
     return out
 
 
