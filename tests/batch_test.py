@@ -14,7 +14,7 @@ from compliant.models import (
     SurfaceParams,
 )
 from compliant.sim import simulate
-from compliant.sim.batch import BatchPlant, simulate_batch
+from compliant.sim.batch import BatchPlant, BatchSensor, simulate_batch
 
 DT, N, SAMPLES = 1e-3, 16, 3001
 
@@ -44,12 +44,12 @@ def random_loops(seed):
     return rng, servo, surfaces, plant
 
 
-def scalar_run(compensator, servo, surface, x_r, F_r):
+def scalar_run(compensator, servo, surface, x_r, F_r, sensor=None):
     axis = ServoAxis(servo, Surface(surface), DT)
     return simulate(
         compensator,
         axis,
-        ForceSensor(ForceSensorParams(), DT),
+        ForceSensor(sensor or ForceSensorParams(), DT),
         x_r=x_r,
         F_r=F_r,
         F_target=0.0 if F_r is None else None,
@@ -101,3 +101,38 @@ def test_batch_refuses_what_it_cannot_run():
         simulate_batch(
             AdaptivePI(AdaptivePIParams(DT, 0.004, 0.1, 1e-4)), plant, x_r=np.zeros((SAMPLES, N))
         )
+
+
+def test_sensor_noise_bias_filter_and_delay_match_the_scalar_sensor():
+    rng, servo, surfaces, plant = random_loops(6)
+    sensors = [
+        ForceSensorParams(
+            noise_std=float(rng.uniform(0, 0.2)),
+            bias=float(rng.uniform(-0.5, 0.5)),
+            omega_c=float(rng.choice([0.0, 200.0])),
+            seed=int(i),
+            delay=int(rng.integers(0, 4)),
+        )
+        for i in range(N)
+    ]
+    batch_sensor = BatchSensor(
+        *(
+            np.array([getattr(p, f) for p in sensors])
+            for f in ("noise_std", "bias", "omega_c", "seed", "delay")
+        )
+    )
+    k_p0 = rng.uniform(0.002, 0.006, N)
+    t = np.arange(SAMPLES) * DT
+    F_r = np.where(t < 1, 5 * (1 - np.cos(np.pi * t)), 10.0)
+    batch = simulate_batch(
+        AdaptivePI(AdaptivePIParams(DT, k_p0, 0.05, 1e-4)),
+        plant,
+        x_r=np.full((SAMPLES, N), 0.2),
+        F_r=np.repeat(F_r[:, None], N, 1),
+        sensor=batch_sensor,
+    )
+    for i in range(N):
+        pi = AdaptivePI(AdaptivePIParams(DT, float(k_p0[i]), 0.05, 1e-4))
+        r = scalar_run(pi, servo[i], surfaces[i], np.full(SAMPLES, 0.2), F_r, sensors[i])
+        np.testing.assert_allclose(batch["F"][:, i], r["F"], rtol=0, atol=1e-9)
+        np.testing.assert_allclose(batch["x_f"][:, i], r["x_f"], rtol=0, atol=1e-9)

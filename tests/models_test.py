@@ -120,3 +120,10 @@ def test_sensor_low_pass_step_response():
     t = np.arange(1, 201) * DT
     # the trapezoidal rule sees the step at mid-sample: the response of a step at t = dt/2
     assert np.max(np.abs(y - (1 - np.exp(-omega * (t - DT / 2))))) < 1e-3
+
+
+def test_sensor_delay_shifts_the_measurement():
+    s = ForceSensor(ForceSensorParams(delay=2), DT)
+    assert [s.measure(f) for f in (1.0, 2.0, 3.0, 4.0, 5.0)] == [1.0, 1.0, 1.0, 2.0, 3.0]
+    with pytest.raises(ValueError, match=r"ForceSensorParams\.delay"):
+        ForceSensorParams(delay=-1)

@@ -22,7 +22,7 @@ from ..control.adaptive_compliance import TargetModel
 from ..control.registry import COMPENSATORS
 from ..models import Surface
 from ..scenarios import Scenario, ScenarioError, load, signals
-from ..sim.batch import BatchPlant, simulate_batch
+from ..sim.batch import BatchPlant, BatchSensor, simulate_batch
 from ..sim.result import GAIN_SIGNALS
 from .metrics import metrics
 from .spec import Campaign
@@ -102,7 +102,14 @@ def run_chunk(campaign: Campaign, runs: list[dict[str, Any]]) -> pd.DataFrame:
     x0 = np.array(
         [s.reference.x0 if s.reference.x0 is not None else s.surface.x_e for s in scenarios]
     )
-    out = simulate_batch(compensator, plant, x_r=x_r, F_r=F_r, x0=x0)
+    sensors = [s.sensor for s in scenarios]
+    sensor = BatchSensor(
+        *(
+            np.array([getattr(p, name) for p in sensors])
+            for name in ("noise_std", "bias", "omega_c", "seed", "delay")
+        )
+    )
+    out = simulate_batch(compensator, plant, x_r=x_r, F_r=F_r, x0=x0, sensor=sensor)
     if F_r is not None:
         target = F_r
     elif "F_m" in out:

@@ -17,18 +17,22 @@ class ForceSensorParams:
 
     ``noise_std``: standard deviation of the white noise added each sample (seeded by
     ``seed``, so a run is reproducible); ``bias``: constant offset; ``omega_c``: cut-off
-    of the first-order low-pass in rad/s (0: no filter).
+    of the first-order low-pass in rad/s (0: no filter); ``delay``: samples between the
+    force and its measurement (the first measurement stands in for the ones before it).
     """
 
     noise_std: float = 0.0
     bias: float = 0.0
     omega_c: float = 0.0
     seed: int = 0
+    delay: int = 0
 
     def __post_init__(self) -> None:
         check_params(self, nonnegative=("noise_std", "omega_c"))
-        if not isinstance(self.seed, int) or isinstance(self.seed, bool) or self.seed < 0:
-            raise ValueError(f"ForceSensorParams.seed must be an integer >= 0, got {self.seed!r}")
+        for name in ("seed", "delay"):
+            value = getattr(self, name)
+            if not isinstance(value, int) or isinstance(value, bool) or value < 0:
+                raise ValueError(f"ForceSensorParams.{name} must be an integer >= 0, got {value!r}")
 
 
 class ForceSensor:
@@ -53,6 +57,7 @@ class ForceSensor:
         self._noise: list[float] = []
         self._started = False
         self._u = self._y = 0.0
+        self._past: list[float] = []
 
     def measure(self, F: float) -> float:
         """One sample of the measured force for the true force ``F``."""
@@ -62,8 +67,11 @@ class ForceSensor:
             if not self._noise:
                 self._noise = (self._rng.standard_normal(self.CHUNK) * p.noise_std).tolist()[::-1]
             u += self._noise.pop()
-        if not p.omega_c:
+        if p.omega_c:
+            self._y = self._c * self._y + self._g * (u + self._u) if self._started else u
+            self._u, self._started = u, True
+            u = self._y
+        if not p.delay:
             return u
-        self._y = self._c * self._y + self._g * (u + self._u) if self._started else u
-        self._u, self._started = u, True
-        return self._y
+        self._past.append(u)
+        return self._past[max(0, len(self._past) - 1 - p.delay)]

@@ -20,7 +20,31 @@ import scipy.linalg
 from ..control.base import Compensator
 from ..models.axis import ServoAxis
 
-__all__ = ["BatchPlant", "simulate_batch"]
+__all__ = ["BatchPlant", "BatchSensor", "simulate_batch"]
+
+
+@dataclass
+class BatchSensor:
+    """The force sensors of ``n`` loops, as :class:`compliant.models.ForceSensor`: noise
+    from each loop's ``seed``, ``bias``, the low-pass at ``omega_c``, ``delay`` samples."""
+
+    noise_std: np.ndarray
+    bias: np.ndarray
+    omega_c: np.ndarray
+    seed: np.ndarray
+    delay: np.ndarray
+
+    def noise(self, samples: int) -> np.ndarray:
+        """``(samples, n)``: each loop's noise sequence, the scalar sensor's own."""
+        return np.stack(
+            [
+                np.random.default_rng(int(s)).standard_normal(samples) * std
+                if std
+                else np.zeros(samples)
+                for s, std in zip(self.seed, self.noise_std, strict=True)
+            ],
+            axis=1,
+        )
 
 
 @dataclass
@@ -104,12 +128,13 @@ def simulate_batch(
     x_r: np.ndarray,
     F_r: np.ndarray | None = None,
     x0: np.ndarray | None = None,
+    sensor: BatchSensor | None = None,
 ) -> dict[str, Any]:
     """Run ``n`` loops for ``samples`` periods; ``x_r`` and ``F_r`` shaped ``(samples, n)``.
 
     The compensator takes ``(F_r, F)``, ``(F,)`` or ``(F, x_r)``; its period is the loops'.
-    The force is measured exactly (no sensor model). Returns ``t`` and arrays of shape
-    ``(samples, n)``: ``x``, ``F``, ``x_f``, and the compensator's signals.
+    ``sensor``: the measurement (exact when None). Returns ``t`` and arrays of shape
+    ``(samples, n)``: ``x``, ``F``, ``F_meas``, ``x_f``, and the compensator's signals.
     """
     dt = compensator.params.dt
     samples, n = plant.k_e.shape
@@ -127,18 +152,36 @@ def simulate_batch(
     k_prev = plant.k_e[0]
     coeffs = plant.coefficients(k_prev, dt)
     cols = np.arange(n)
-    out = {name: np.empty((samples, n)) for name in ("x", "F", "x_f", *compensator.signal_names)}
+    out = {
+        name: np.empty((samples, n))
+        for name in ("x", "F", "F_meas", "x_f", *compensator.signal_names)
+    }
+    if sensor is not None:
+        noise = sensor.noise(samples)
+        wh = sensor.omega_c * dt / 2.0
+        c_lp, g_lp = (1.0 - wh) / (1.0 + wh), wh / (1.0 + wh)
+        filtered = sensor.omega_c > 0
+        u_prev = y_prev = np.zeros(n)
     for k in range(samples):
         k_e = plant.k_e[k]
         if np.any(k_e != k_prev):
             coeffs, k_prev = plant.coefficients(k_e, dt), k_e
         F = plant.force(x, v, k_e)
-        if F_r is not None and admittance:
-            x_f = compensator.step(F_r[k], F)
-        elif len(compensator.inputs) == 2:  # MRAC: the reference penetration
-            x_f = compensator.step(F, x_r[k] - plant.x_e)
+        Fm = F
+        if sensor is not None:
+            u = F + sensor.bias + noise[k]
+            y = u if k == 0 else c_lp * y_prev + g_lp * (u + u_prev)
+            u_prev, y_prev = u, y
+            out["F_meas"][k] = np.where(filtered, y, u)
+            Fm = out["F_meas"][np.maximum(0, k - sensor.delay), cols]
         else:
-            x_f = compensator.step(F)
+            out["F_meas"][k] = F
+        if F_r is not None and admittance:
+            x_f = compensator.step(F_r[k], Fm)
+        elif len(compensator.inputs) == 2:  # MRAC: the reference penetration
+            x_f = compensator.step(Fm, x_r[k] - plant.x_e)
+        else:
+            x_f = compensator.step(Fm)
         x_c = x_r[k] + sign * x_f
         out["x"][k], out["F"][k], out["x_f"][k] = x, F, x_f
         for name in compensator.signal_names:
