@@ -127,3 +127,8 @@ def test_sensor_delay_shifts_the_measurement():
     assert [s.measure(f) for f in (1.0, 2.0, 3.0, 4.0, 5.0)] == [1.0, 1.0, 1.0, 2.0, 3.0]
     with pytest.raises(ValueError, match=r"ForceSensorParams\.delay"):
         ForceSensorParams(delay=-1)
+
+
+def test_a_relative_stiffness_jump():
+    s = Surface(SurfaceParams(k_en=100.0, changes=((1.0, 50.0),), jump_time=2.0, jump_ratio=4.0))
+    np.testing.assert_allclose(s.stiffness(np.array([0.5, 1.5, 2.5])), [100.0, 50.0, 200.0])

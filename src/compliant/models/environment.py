@@ -46,6 +46,8 @@ class SurfaceParams:
       loss) and restored after (re-contact).
     - ``keep_force``: a time change of stiffness keeps the force continuous (the new
       material begins at the tool's depth), instead of scaling it at once.
+    - ``jump_time``, ``jump_ratio``: from ``jump_time`` on the stiffness is ``jump_ratio``
+      times what it was (a relative change, after ``changes``: the axis a campaign varies).
     """
 
     x_e: float = 0.0
@@ -56,9 +58,16 @@ class SurfaceParams:
     strips: tuple[tuple[float, float, float], ...] = ()
     absent: tuple[tuple[float, float], ...] = ()
     keep_force: bool = False
+    jump_time: float = math.inf
+    jump_ratio: float = 1.0
 
     def __post_init__(self) -> None:
-        check_params(self, positive=("k_en", "k_sn"), nonnegative=("c_e",), allow_inf=("k_sn",))
+        check_params(
+            self,
+            positive=("k_en", "k_sn", "jump_ratio"),
+            nonnegative=("c_e",),
+            allow_inf=("k_sn", "jump_time"),
+        )
         for i, change in enumerate(self.changes):
             if len(change) != 2 or not all(np.isfinite(change)) or change[1] <= 0:
                 raise ValueError(
@@ -99,6 +108,7 @@ class Surface:
         k_en = np.full(np.broadcast(t, np.asarray(s)).shape, p.k_en)
         for t_change, k in sorted(p.changes):
             k_en = np.where(t >= t_change, k, k_en)
+        k_en = np.where(t >= p.jump_time, k_en * p.jump_ratio, k_en)
         s = np.broadcast_to(np.asarray(s, dtype=float), k_en.shape)
         for s_min, s_max, k in reversed(p.strips):
             k_en = np.where((s >= s_min) & (s < s_max), k, k_en)
