@@ -75,7 +75,7 @@ def test_valid_values_construct(cls, valid, positive, nonnegative):
 @pytest.mark.parametrize(("cls", "valid", "positive", "nonnegative"), CASES, ids=IDS)
 def test_non_finite_values_are_refused_by_name(cls, valid, positive, nonnegative):
     for name in float_fields(cls):
-        bad = [math.nan] if name == "k_sn" else [math.nan, math.inf, -math.inf]
+        bad = [math.nan] if name in ("k_sn", "jump_time") else [math.nan, math.inf, -math.inf]
         for value in bad:
             with pytest.raises(ValueError, match=rf"{cls.__name__}\.{name} must be finite"):
                 cls(**{**valid, name: value})

@@ -85,6 +85,15 @@ def check_params(
             raise ValueError(f"{cls}.{name} must be >= 0, got {getattr(params, name)!r}")
 
 
+def require_finite_derived(params: Any, *values: Any) -> None:
+    """Refuse parameters whose derived constants overflow (a ``k_d`` of 1e-300, say)."""
+    if not all(np.all(np.isfinite(v)) for v in values):
+        raise ValueError(
+            f"{type(params).__name__}: these values give non-finite filter or "
+            f"model coefficients at dt = {getattr(params, 'dt', '?')}: {params!r}"
+        )
+
+
 def lowpass_coefficients(omega: Any, dt: float) -> tuple[Any, Any]:
     """Tustin (trapezoidal) coefficients of ``omega / (s + omega)``.
 
@@ -94,7 +103,8 @@ def lowpass_coefficients(omega: Any, dt: float) -> tuple[Any, Any]:
     ``y_k - y_{k-1}``.
     """
     wh = omega * dt / 2.0
-    return as_number((1.0 - wh) / (1.0 + wh)), as_number(wh / (1.0 + wh))
+    with np.errstate(over="ignore", invalid="ignore"):
+        return as_number((1.0 - wh) / (1.0 + wh)), as_number(wh / (1.0 + wh))
 
 
 def first_order_coefficients(k_d: Any, k_s: Any, dt: float) -> tuple[Any, Any, Any]:
@@ -108,8 +118,9 @@ def first_order_coefficients(k_d: Any, k_s: Any, dt: float) -> tuple[Any, Any, A
     h = dt / 2.0
     den = k_d + h * k_s
     lag = k_d > 0
-    c = np.where(lag, (k_d - h * k_s) / np.where(den > 0, den, 1.0), 0.0)
-    g0 = np.where(lag, h / np.where(den > 0, den, 1.0), 1.0 / np.where(k_s > 0, k_s, 1.0))
+    with np.errstate(over="ignore", divide="ignore", invalid="ignore"):
+        c = np.where(lag, (k_d - h * k_s) / np.where(den > 0, den, 1.0), 0.0)
+        g0 = np.where(lag, h / np.where(den > 0, den, 1.0), 1.0 / np.where(k_s > 0, k_s, 1.0))
     g1 = np.where(lag, g0, 0.0)
     return as_number(c), as_number(g0), as_number(g1)
 
@@ -117,4 +128,5 @@ def first_order_coefficients(k_d: Any, k_s: Any, dt: float) -> tuple[Any, Any, A
 def static_gain(k_s: Any) -> Any:
     """``1/k_s``, or 0 where ``k_s = 0`` (an integrator has no static gain to seed)."""
     k_s = np.asarray(k_s, dtype=float)
-    return as_number(np.where(k_s > 0, 1.0 / np.where(k_s > 0, k_s, 1.0), 0.0))
+    with np.errstate(over="ignore", divide="ignore"):
+        return as_number(np.where(k_s > 0, 1.0 / np.where(k_s > 0, k_s, 1.0), 0.0))

@@ -12,7 +12,13 @@ from typing import Any, Literal
 
 import numpy as np
 
-from .._numeric import as_number, check_params, lowpass_coefficients, require_finite
+from .._numeric import (
+    as_number,
+    check_params,
+    lowpass_coefficients,
+    require_finite,
+    require_finite_derived,
+)
 from .adaptive_pid import leaky_integral
 from .compliance import ForceFilterCompensator, lead_lag_output
 
@@ -42,9 +48,10 @@ class TargetModel:
 
     def __init__(self, tau_m: Any, k_m: Any, k_d: Any, k_s: Any, dt: float) -> None:
         h = dt / 2.0
-        self.d0 = as_number(k_m * k_d / tau_m)
-        self._c = as_number((tau_m - h) / (tau_m + h))
-        self._g = as_number(h * k_m * (k_s - k_d / tau_m) / (tau_m + h))
+        with np.errstate(over="ignore", invalid="ignore"):
+            self.d0 = as_number(k_m * k_d / tau_m)
+            self._c = as_number((tau_m - h) / (tau_m + h))
+            self._g = as_number(h * k_m * (k_s - k_d / tau_m) / (tau_m + h))
 
     def advance(self, z: Any, x_r_prev: Any, x_r: Any) -> Any:
         """The state ``z`` one sample later, for references ``x_r_prev`` then ``x_r``."""
@@ -216,6 +223,8 @@ class MRACompliance(ForceFilterCompensator):
         self._by_parts = p.alpha_form == "by-parts"
         self._need_rate = not self._by_parts or bool(np.any(np.asarray(p.gamma2) != 0))
         self._rc, self._rg = lowpass_coefficients(p.omega_f, p.dt)
+        target = self.target
+        require_finite_derived(p, self._rc, self._rg, target.d0, target._c, target._g)
 
     def _initial_state(self) -> MRACState:
         p = self.params

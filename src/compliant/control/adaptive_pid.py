@@ -11,7 +11,7 @@ from typing import Any, Literal
 import numpy as np
 import scipy.linalg
 
-from .._numeric import check_params, lowpass_coefficients, require_finite
+from .._numeric import check_params, lowpass_coefficients, require_finite, require_finite_derived
 from .base import Compensator
 
 __all__ = [
@@ -162,8 +162,11 @@ class AdaptivePID(Compensator):
         self._c, self._gf = lowpass_coefficients(params.omega_f, params.dt)
         model = params.error == "model"
         self._model = 1.0 if model else 0.0
-        A_m = np.array([[0.0, 1.0], [-(params.omega**2), -2.0 * params.zeta * params.omega]])
-        Phi = scipy.linalg.expm(A_m * params.dt) * self._model
+        with np.errstate(over="ignore", invalid="ignore"):
+            A_m = np.array([[0.0, 1.0], [-(params.omega**2), -2.0 * params.zeta * params.omega]])
+            finite = bool(np.all(np.isfinite(A_m)))
+            Phi = scipy.linalg.expm(A_m * params.dt) * self._model if finite else A_m
+        require_finite_derived(params, self._c, self._gf, Phi, self.w_p, self.w_d)
         self._Phi = tuple(float(v) for v in Phi.ravel())
 
     def _initial_state(self) -> AdaptivePIDState:

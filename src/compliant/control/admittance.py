@@ -9,7 +9,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
-from .._numeric import check_params, lowpass_coefficients, require_finite
+from .._numeric import check_params, lowpass_coefficients, require_finite, require_finite_derived
 from .base import Compensator
 
 __all__ = ["PID", "AdaptivePI", "AdaptivePIParams", "PIDParams"]
@@ -60,6 +60,7 @@ class PID(Compensator):
         super().__init__(params)
         self._h = params.dt / 2.0
         self._c, self._g = lowpass_coefficients(params.omega_f, params.dt)
+        require_finite_derived(params, self._c, self._g)
 
     def _initial_state(self) -> PIDState:
         return PIDState()

@@ -16,6 +16,7 @@ from .._numeric import (
     check_params,
     first_order_coefficients,
     require_finite,
+    require_finite_derived,
     static_gain,
 )
 from .base import Compensator
@@ -53,6 +54,7 @@ class ForceFilterCompensator(Compensator):
         super().__init__(params)
         self._fc, self._fg0, self._fg1 = first_order_coefficients(params.k_d, params.k_s, params.dt)
         self._fseed = static_gain(params.k_s)
+        require_finite_derived(params, self._fc, self._fg0, self._fg1, self._fseed)
 
     def _initial_state(self) -> Any:
         return FilterState()
@@ -207,11 +209,13 @@ class Impedance(Compensator):
     def __init__(self, params: ImpedanceParams) -> None:
         super().__init__(params)
         m, d, k, T = params.m, params.d, params.k, params.dt
-        a0 = 4.0 * m / T**2 + 2.0 * d / T + k
-        self._b0 = as_number(1.0 / a0)
-        self._a1 = as_number((2.0 * k - 8.0 * m / T**2) / a0)
-        self._a2 = as_number((4.0 * m / T**2 - 2.0 * d / T + k) / a0)
+        with np.errstate(over="ignore", divide="ignore", invalid="ignore"):
+            a0 = 4.0 * m / T**2 + 2.0 * d / T + k
+            self._b0 = as_number(1.0 / a0)
+            self._a1 = as_number((2.0 * k - 8.0 * m / T**2) / a0)
+            self._a2 = as_number((4.0 * m / T**2 - 2.0 * d / T + k) / a0)
         self._yseed = static_gain(k)
+        require_finite_derived(params, self._b0, self._a1, self._a2, self._yseed)
         self._useed = as_number(np.asarray(k) > 0)
 
     def _initial_state(self) -> ImpedanceState:
