@@ -78,6 +78,33 @@ def main() -> None:
     print(f"| {label} | {t_run * 1e3:.1f} | {t_run / t_dlsim:.2f} |")
     print(f"| its figure (plot_run, PNG) | {t_fig * 1e3:.1f} | {t_fig / t_dlsim:.2f} |")
     print(f"\nper control period in the run: {t_run / n * 1e6:.2f} µs")
+    from compliant.control import AdaptivePI, AdaptivePIParams
+    from compliant.sim.batch import BatchPlant, simulate_batch
+
+    loops = 1000
+    k_e = np.geomspace(10.0, 150.0, loops)  # stable for the paper's gains
+    axis = load("paper-6.1").axis
+    plant = BatchPlant(
+        np.full(loops, axis.J_m),
+        np.full(loops, axis.B_m),
+        np.full(loops, axis.K_m),
+        np.zeros(loops),
+        np.zeros(loops),
+        np.repeat(k_e[None, :], n, 0),
+    )
+    pi = AdaptivePI(AdaptivePIParams(1e-3, 0.004, 0.1, 1e-4))
+    t_batch = best(
+        lambda: simulate_batch(
+            pi, plant, x_r=np.full((n, loops), 0.2), F_r=np.full((n, loops), 10.0)
+        ),
+        number=1,
+        repeat=3,
+    )
+    per = t_batch / (n * loops) * 1e9
+    print(
+        f"\nbatch: {loops} adaptive-PI loops x {n} samples: {t_batch:.2f} s, {per:.0f} ns per "
+        f"loop-sample ({t_run / n * 1e9 / per:.1f} times less than the scalar run's period)"
+    )
     arm = load("paper-6.2-arm")
     t_arm = best(lambda: run(arm), number=1, repeat=3)
     simulated = arm.duration

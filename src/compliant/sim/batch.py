@@ -192,7 +192,9 @@ def simulate_batch(
         u = (plant.K_m * x_c + k_reg * plant.x_e) / plant.J_m
         x1 = f00 * x + f01 * v + g0 * u
         v1 = f10 * x + f11 * v + g1 * u
-        changed = np.flatnonzero(plant.regime(x1, v1, k_e) != r)
+        r1 = plant.regime(x1, v1, k_e)  # a new regime matters only if its (k, c) differ
+        damped = plant.c_e != 0.0
+        changed = np.flatnonzero(((r1 == 0) != (r == 0)) | (damped & ((r1 == 1) != (r == 1))))
         if len(changed):
             x1[changed], v1[changed] = _rk4(
                 plant, changed, x[changed], v[changed], x_c[changed], k_e[changed], dt
