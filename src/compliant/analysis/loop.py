@@ -61,10 +61,6 @@ class Linearisation:
     mode: str  # "admittance" or "compliance"
     note: str
 
-    @property
-    def is_lead_lag(self) -> bool:
-        return len(self.den) == 2 and len(self.num) <= 2
-
 
 def matched_gains(axis: ServoAxisParams, params: MRACParams, k_e: float) -> tuple[float, float]:
     """``(alpha*, beta*)`` that make the reduced model (58)-(61) equal the target (62).
