@@ -391,3 +391,15 @@ def test_fault_injector_delay_jitter_drift_bursts_and_windows():
     assert [window.apply(k, 1.0)[0] for k in range(9, 12)] == [1.0, None, None]
     with pytest.raises(ValueError, match="drop_rate"):
         FaultParams(drop_rate=1.5)
+
+
+def test_clear_resumes_the_compensator_after_a_fault():
+    sup = supervised(rate_max=10.0)
+    sup.step(10.0, 5.0)
+    sup.step(10.0, float("nan"))
+    held = [sup.step(10.0, 5.0) for _ in range(3)]
+    assert sup.faulted and held[0] == held[-1]
+    sup.clear()
+    moving = [sup.step(10.0, 5.0) for _ in range(3)]
+    assert not sup.faulted and moving[-1] > moving[0]  # the integral acts again
+    assert [f.kind for f in sup.faults] == ["non-finite"]  # the record stays
