@@ -1,0 +1,14 @@
+"""Store ``t``, ``F`` and ``x_f`` of every case of every built-in scenario (golden_test.py)."""
+
+from pathlib import Path
+
+import numpy as np
+
+from compliant.scenarios import builtin_names, load, run_cases
+
+out = {}
+for name in builtin_names():
+    for i, case in enumerate(run_cases(load(name))):
+        for column in ("t", "F", "x_f"):
+            out[f"{name}/{i}/{column}"] = case.result[column]
+np.savez_compressed(Path(__file__).parents[1] / "tests" / "data" / "golden.npz", **out)
