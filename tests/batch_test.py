@@ -3,7 +3,14 @@
 import numpy as np
 import pytest
 
-from compliant.control import AdaptivePI, AdaptivePIParams, MRACompliance, MRACParams
+from compliant.control import (
+    AdaptivePI,
+    AdaptivePIParams,
+    MRACompliance,
+    MRACParams,
+    Supervisor,
+    SupervisorParams,
+)
 from compliant.control.registry import COMPENSATORS
 from compliant.models import (
     ForceSensor,
@@ -14,7 +21,7 @@ from compliant.models import (
     SurfaceParams,
 )
 from compliant.sim import simulate
-from compliant.sim.batch import BatchPlant, BatchSensor, simulate_batch
+from compliant.sim.batch import simulate_batch, stack_params
 
 DT, N, SAMPLES = 1e-3, 16, 3001
 
@@ -33,15 +40,8 @@ def random_loops(seed):
     ]
     t = np.arange(SAMPLES) * DT
     k_e = np.stack([Surface(s).stiffness(t) for s in surfaces], axis=1)
-    plant = BatchPlant(
-        np.array([s.J_m for s in servo]),
-        np.array([s.B_m for s in servo]),
-        np.array([s.K_m for s in servo]),
-        np.zeros(N),
-        c_e,
-        k_e,
-    )
-    return rng, servo, surfaces, plant
+    plant = ServoAxis(stack_params(servo), Surface(stack_params(surfaces, ("x_e", "c_e"))), DT)
+    return rng, servo, surfaces, (plant, k_e)
 
 
 def scalar_run(compensator, servo, surface, x_r, F_r, sensor=None):
@@ -65,7 +65,9 @@ def test_adaptive_pi_batch_equals_scalar_runs(seed):
     F_r = np.where(t < 1, 5 * (1 - np.cos(np.pi * t)), 10.0)
     batch = simulate_batch(
         AdaptivePI(AdaptivePIParams(DT, k_p0, k_i, alpha)),
-        plant,
+        plant[0],
+        None,
+        k_e=plant[1],
         x_r=np.full((SAMPLES, N), 0.2),
         F_r=np.repeat(F_r[:, None], N, 1),
     )
@@ -82,7 +84,9 @@ def test_mrac_batch_equals_scalar_runs():
     lam = base["lambda1"] * rng.uniform(0.5, 1.5, N)
     batch = simulate_batch(
         MRACompliance(MRACParams(dt=DT, **{**base, "lambda1": lam})),
-        plant,
+        plant[0],
+        None,
+        k_e=plant[1],
         x_r=np.full((SAMPLES, N), 0.2),
     )
     for i in range(N):
@@ -93,14 +97,13 @@ def test_mrac_batch_equals_scalar_runs():
 
 
 def test_batch_refuses_what_it_cannot_run():
-    _, _, _, plant = random_loops(5)
-    velocity = COMPENSATORS["adaptive-pid-velocity"]
-    with pytest.raises(TypeError, match="batch runs take"):
-        simulate_batch(velocity.build(dt=DT, **velocity.example), plant, x_r=np.zeros((SAMPLES, N)))
-    with pytest.raises(ValueError, match="needs F_r"):
-        simulate_batch(
-            AdaptivePI(AdaptivePIParams(DT, 0.004, 0.1, 1e-4)), plant, x_r=np.zeros((SAMPLES, N))
-        )
+    _, _, _, (plant, k_e) = random_loops(5)
+    pi = AdaptivePI(AdaptivePIParams(DT, 0.004, 0.1, 1e-4))
+    with pytest.raises(ValueError, match="give F_r"):
+        simulate_batch(pi, plant, None, k_e=k_e, x_r=np.zeros((SAMPLES, N)))
+    supervised = Supervisor(pi, SupervisorParams(x_f_max=1.0))
+    with pytest.raises(TypeError, match="unsupervised"):
+        simulate_batch(supervised, plant, None, k_e=k_e, x_r=np.zeros((SAMPLES, N)))
 
 
 def test_sensor_noise_bias_filter_and_delay_match_the_scalar_sensor():
@@ -115,21 +118,17 @@ def test_sensor_noise_bias_filter_and_delay_match_the_scalar_sensor():
         )
         for i in range(N)
     ]
-    batch_sensor = BatchSensor(
-        *(
-            np.array([getattr(p, f) for p in sensors])
-            for f in ("noise_std", "bias", "omega_c", "seed", "delay")
-        )
-    )
+    batch_sensor = ForceSensor(stack_params(sensors), DT)
     k_p0 = rng.uniform(0.002, 0.006, N)
     t = np.arange(SAMPLES) * DT
     F_r = np.where(t < 1, 5 * (1 - np.cos(np.pi * t)), 10.0)
     batch = simulate_batch(
         AdaptivePI(AdaptivePIParams(DT, k_p0, 0.05, 1e-4)),
-        plant,
+        plant[0],
+        batch_sensor,
+        k_e=plant[1],
         x_r=np.full((SAMPLES, N), 0.2),
         F_r=np.repeat(F_r[:, None], N, 1),
-        sensor=batch_sensor,
     )
     for i in range(N):
         pi = AdaptivePI(AdaptivePIParams(DT, float(k_p0[i]), 0.05, 1e-4))

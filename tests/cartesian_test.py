@@ -26,17 +26,18 @@ def test_each_axis_runs_its_own_compensator_with_its_own_sign():
     rng = np.random.default_rng(3)
     for _ in range(50):
         F = rng.uniform(0, 20, 3)
-        offset = cart.step(F, F_r=np.array([10.0, 0.0, 0.0]), x_r=np.array([0.0, 0.0, 0.2]))
-        expected = [twins[0].step(10.0, F[0]), -twins[1].step(F[1]), -twins[2].step(F[2], 0.2)]
-        np.testing.assert_array_equal(offset, expected)
+        X_r = np.array([1.0, 2.0, 3.2])
+        X_c = cart.step(F, X_r, F_r=np.array([10.0, 0.0, 0.0]), X_e=np.array([0.0, 0.0, 3.0]))
+        x_f = [twins[0].step(10.0, F[0]), -twins[1].step(F[1]), -twins[2].step(F[2], 3.2 - 3.0)]
+        np.testing.assert_array_equal(X_c, X_r + np.array(x_f))
     assert set(cart.signals) >= {"x.k_p", "y.x_f", "z.beta"}
 
 
 def test_unselected_axes_follow_their_reference():
     cart = CartesianCompliance({"y": Lag(LagParams(DT, 0.05, 1.0))})
     assert cart.selection == (False, True, False)
-    offset = cart.step(np.array([5.0, 5.0, 5.0]))
-    assert offset[0] == 0.0 and offset[2] == 0.0 and offset[1] < 0.0
+    X_c = cart.step(np.array([5.0, 5.0, 5.0]), np.array([1.0, 2.0, 3.0]))
+    assert X_c[0] == 1.0 and X_c[2] == 3.0 and X_c[1] < 2.0
 
 
 def test_bad_selections_are_refused():
@@ -46,7 +47,7 @@ def test_bad_selections_are_refused():
         CartesianCompliance({})
     cart = CartesianCompliance({"x": AdaptivePI(AdaptivePIParams(DT, 0.004, 0.1, 1e-4))})
     with pytest.raises(ValueError, match="the x axis needs F_r"):
-        cart.step(np.zeros(3))
+        cart.step(np.zeros(3), np.zeros(3))
 
 
 def test_an_avoidance_axis_keeps_the_admittance_sign():
@@ -54,5 +55,5 @@ def test_an_avoidance_axis_keeps_the_admittance_sign():
     from compliant.control.shaping import CollisionAvoidance
 
     cart = CartesianCompliance({"y": CollisionAvoidance(PID(PIDParams(DT, 0.5, 0.0)), F_T=5.0)})
-    offset = cart.step(np.array([0.0, 8.0, 0.0]))
-    assert offset[1] == pytest.approx(0.5 * (5.0 - 8.0))  # x_c = x_r + x_f: away from the object
+    X_c = cart.step(np.array([0.0, 8.0, 0.0]), np.zeros(3))
+    assert X_c[1] == pytest.approx(0.5 * (5.0 - 8.0))  # x_c = x_r + x_f: away from the object

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from hypothesis import settings
 
 from compliant.models import (
     ForceSensor,
@@ -16,6 +17,10 @@ from compliant.models import (
 from compliant.sim import Result, simulate
 
 DT = 1e-3
+
+# The same examples on every run: a property test fails for a reason, not by the draw.
+settings.register_profile("repeatable", derandomize=True)
+settings.load_profile("repeatable")
 
 
 @pytest.fixture(scope="session")

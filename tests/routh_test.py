@@ -19,8 +19,8 @@ def polynomials(elements):
 def check_against_roots(coeffs):
     verdict = routh(coeffs)
     real = np.real(np.roots(np.asarray(coeffs, dtype=float)))
-    if verdict.stable:
-        assert np.max(real) < 0.0, (coeffs, real)
+    if verdict.stable:  # numerical roots of a barely stable polynomial may sit on the axis
+        assert np.max(real) < AXIS_BAND, (coeffs, real)
     else:
         assert np.max(real) > -AXIS_BAND, (coeffs, real)
     if not verdict.special:

@@ -26,7 +26,7 @@ PI = COMPENSATORS["adaptive-pi"].example
 
 
 def supervised(**limits):
-    return Supervisor(AdaptivePI(AdaptivePIParams(dt=DT, **PI)), SupervisorParams(dt=DT, **limits))
+    return Supervisor(AdaptivePI(AdaptivePIParams(dt=DT, **PI)), SupervisorParams(**limits))
 
 
 def test_limits_hold_over_a_million_samples():
@@ -154,7 +154,7 @@ def test_replay_is_bit_identical():
 )
 def test_supervisor_params_refuse_bad_values_cleanly(values):
     with contextlib.suppress(ValueError, TypeError):
-        SupervisorParams(**{"dt": DT, **values})
+        SupervisorParams(**values)
 
 
 FINITE = st.floats(-1e3, 1e3, allow_nan=False)
@@ -224,7 +224,7 @@ def windup_run(anti_windup):
     pi = AdaptivePI(AdaptivePIParams(dt=DT, k_p0=0.004, k_i=0.0455, alpha=1e-4))
     if not anti_windup:
         pi.integrals = ()  # nothing for the supervisor to hold
-    sup = Supervisor(pi, SupervisorParams(dt=DT, x_f_max=0.2, rate_max=2.0, accel_max=200.0))
+    sup = Supervisor(pi, SupervisorParams(x_f_max=0.2, rate_max=2.0, accel_max=200.0))
     x = v = 0.0
     forces = []
     for k in range(16000):
@@ -287,7 +287,7 @@ def test_adaptive_gains_are_kept_within_bounds_by_projection():
     assert np.max(bounded["beta"]) <= 0.05
     assert bounded.at("beta", 5.0) == pytest.approx(-0.01, abs=step)
     with pytest.raises(ValueError, match="no gain 'gamma'"):
-        Supervisor(free_mrac(), SupervisorParams(dt=DT, gain_bounds=(("gamma", 0.0, 1.0),)))
+        Supervisor(free_mrac(), SupervisorParams(gain_bounds=(("gamma", 0.0, 1.0),)))
 
 
 def free_mrac():
@@ -333,7 +333,7 @@ def model_classes():
         VirtualSurfaceParams: {},
         FaultParams: {},
         ArmParams: {},
-        SupervisorParams: dict(dt=DT),
+        SupervisorParams: dict(),
     }
 
 
@@ -364,13 +364,13 @@ def test_the_supervisor_wraps_proximity_and_cartesian_compensators():
 
     avoid = Supervisor(
         CollisionAvoidance(PID(PIDParams(DT, 4.0, 0.0, 0.1)), F_T=5.0),
-        SupervisorParams(dt=DT, rate_max=2.0),
+        SupervisorParams(rate_max=2.0),
     )
     assert avoid.step(3.0) == 0.0 and avoid.step(9.0) < 0.0 and avoid.step(float("nan")) < 0.0
     assert avoid.faulted
     cart = CartesianCompliance({"y": supervised(rate_max=1.0), "x": supervised(rate_max=0.5)})
     for _ in range(100):
-        offset = cart.step(np.array([0.0, 0.0, 0.0]), F_r=np.array([10.0, 10.0, 0.0]))
+        offset = cart.step(np.zeros(3), np.zeros(3), F_r=np.array([10.0, 10.0, 0.0]))
     assert offset[1] == pytest.approx(0.1) and offset[0] == pytest.approx(0.05)  # rate-limited
 
 

@@ -21,14 +21,10 @@ import numpy as np
 from .._numeric import NonFiniteInputError
 from ..control.base import Compensator
 from ..control.cartesian import CartesianCompliance
+from ..control.stage import ControlStage, as_stage
 from ..models import ForceSensor, FreeSpace, ServoAxis, ServoAxisParams, Surface
 from ..sim import Result
-from ..sim.loop import (
-    SimulationDivergedError,
-    add_target_columns,
-    check_targets,
-    fault_records,
-)
+from ..sim.loop import SimulationDivergedError, add_target_columns, check_targets, run_info
 from .model import Arm
 from .units import IN
 
@@ -36,7 +32,7 @@ __all__ = ["simulate_arm"]
 
 
 def simulate_arm(
-    compensator: Compensator,
+    controller: ControlStage | Compensator,
     arm: Arm,
     surface: Surface,
     sensor: ForceSensor,
@@ -58,9 +54,9 @@ def simulate_arm(
     turns the tip's position into the virtual force, and its record adds columns; an
     object ``attach``-ed to a mocap body is moved by its ``motion`` and read back from it.
     """
-    dt = compensator.params.dt
-    check_targets(compensator, F_r, F_target)
-    admittance = compensator.mode == "admittance"
+    stage = as_stage(controller)
+    dt = stage.dt
+    check_targets(stage, F_r, F_target)
     n = len(y_r)
     t = np.arange(n) * dt
     x_e = surface.params.x_e
@@ -69,12 +65,12 @@ def simulate_arm(
     arm.place_surface(x_e, float(np.mean(s_r)), z0)
     time_only = not surface.params.strips
     k_e_sched = np.broadcast_to(surface.stiffness(t, 0.0), (n,)).tolist() if time_only else None
-    compensator.reset()
     sensor.reset()
     m, d = arm.model, arm.data
-    cartesian = CartesianCompliance({"y": compensator})  # Section 2: y force-controlled
-    signals = attrgetter(*compensator.signal_names)
-    F_r_task, pen = np.zeros(3), np.zeros(3)
+    cartesian = CartesianCompliance({"y": stage})  # Section 2: y force-controlled
+    cartesian.reset()
+    signals = attrgetter(*stage.signal_names)
+    F_r_task, X_r, X_e, V = np.zeros(3), np.zeros(3), np.array([0.0, x_e, 0.0]), np.zeros(3)
     F_r_list = np.asarray(F_r if F_r is not None else np.zeros(n), dtype=float).tolist()
     y_r_list, s_r_list = np.asarray(y_r, float).tolist(), np.asarray(s_r, float).tolist()
     qd_d = np.zeros(m.nv)
@@ -108,18 +104,18 @@ def simulate_arm(
                 if j == 0:
                     if probe is None:
                         F_task = -arm.measured_force()  # compressive force, task (world) axes
-                        F_task[1] = Fm = sensor.measure(float(F_task[1]))
+                        F_task[1] = F_meas = sensor.measure(float(F_task[1]))
                     else:
                         if carrier is not None:
                             probe.center = carrier(t[k])
                         F, record = probe.sense(t[k], pos)
                         F_task = np.array([0.0, F, 0.0])
-                        Fm = F
+                        F_meas = F
                         extras.append(record)
-                    F_r_task[1], pen[1] = F_r_list[k], y_r_list[k] - x_e
-                    offset = cartesian.step(F_task, F_r=F_r_task, x_r=pen)[1]
-                    y_c = y_r_list[k] + offset
-                    x_f = offset if admittance else -offset
+                    F_r_task[1] = F_r_list[k]
+                    X_r[:] = s_r_list[k], y_r_list[k], z0
+                    V[1] = vel[1]
+                    y_c = cartesian.step(F_task, X_r, F_r=F_r_task, X_e=X_e, V=V)[1]
                     if shaping is not None:
                         y_m, v_m = shaping.advance(y_m, v_m, y_c, 0.0)
                     else:
@@ -132,16 +128,16 @@ def simulate_arm(
                             pos[1],
                             vel[1],
                             y_c,
-                            x_f,
+                            stage.x_f,
                             F,
-                            Fm,
+                            F_meas,
                             k_e,
                             pos[0],
                             pos[2],
                             arm.orientation_error(),
                         )
                     )
-                    logged.append(signals(compensator.state))
+                    logged.append(signals(stage.state))
                     torques.append(arm.joint_torque)
                 arm.servo(q_d, qd_d)
                 mujoco.mj_step2(m, d)
@@ -159,7 +155,7 @@ def simulate_arm(
         "x_r": np.asarray(y_r, dtype=float),
     }
     columns.update(x_c=data[:, 2], x_f=data[:, 3], k_e=data[:, 6], F=data[:, 4], F_meas=data[:, 5])
-    add_target_columns(columns, compensator, logged, F_r, F_target, n)
+    add_target_columns(columns, stage, logged, F_r, F_target, n)
     columns.update(
         s=data[:, 7], s_r=np.asarray(s_r, dtype=float), z=data[:, 8], orientation_error=data[:, 9]
     )
@@ -171,13 +167,10 @@ def simulate_arm(
     for i in range(tau.shape[1]):
         columns[f"tau_{i + 1}"] = tau[:, i]
     info = {
-        "controller": type(compensator).__name__,
-        "mode": compensator.mode,
-        "dt": dt,
+        **run_info(stage),
         "plant": "arm",
         "torque_limits": arm.torque_limit.tolist(),
         "peak_torque_ratio": float(np.max(np.abs(tau) / arm.torque_limit)),
-        "faults": fault_records(compensator, dt),
     }
     return Result(columns, {**info, **(meta or {})})
 

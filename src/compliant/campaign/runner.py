@@ -20,10 +20,9 @@ import pandas as pd
 
 from ..control.adaptive_compliance import TargetModel
 from ..control.registry import COMPENSATORS
-from ..models import Surface
+from ..models import ForceSensor, ServoAxis, Surface
 from ..scenarios import Scenario, ScenarioError, load, signals
-from ..sim.batch import BatchPlant, BatchSensor, simulate_batch
-from ..sim.result import GAIN_SIGNALS
+from ..sim.batch import simulate_batch, stack_params
 from .metrics import metrics
 from .spec import Campaign
 
@@ -65,11 +64,6 @@ def _scenario(campaign: Campaign, run: dict[str, Any]) -> Scenario:
     return scenario
 
 
-def _stack(values: list[Any]) -> Any:
-    first = values[0]
-    return first if all(v == first for v in values) else np.array(values, dtype=float)
-
-
 def run_chunk(campaign: Campaign, runs: list[dict[str, Any]]) -> pd.DataFrame:
     """Simulate one chunk (one controller) and return a row of metrics per run."""
     scenarios = [_scenario(campaign, r) for r in runs]
@@ -77,39 +71,30 @@ def run_chunk(campaign: Campaign, runs: list[dict[str, Any]]) -> pd.DataFrame:
     if any(s.dt != base.dt or s.duration != base.duration for s in scenarios):
         raise ScenarioError(f"{base.name}: a chunk's runs must share dt and duration")
     entry = COMPENSATORS[base.controller_type]
-    params = {key: _stack([s.controller[key] for s in scenarios]) for key in base.controller}
-    compensator = entry.build(dt=base.dt, **params)
+    params = stack_params([entry.params(**s.controller, **entry.fixed, dt=s.dt) for s in scenarios])
+    compensator = entry.compensator(params)
     sig = [signals(s) for s in scenarios]
     t = sig[0]["t"]
     x_r = np.stack([g["x_r"] for g in sig], axis=1)
     F_r = np.stack([g["F_r"] for g in sig], axis=1) if "F_r" in sig[0] else None
-    axes = [s.axis for s in scenarios]
     surfaces = [s.surface for s in scenarios]
-    plant = BatchPlant(
-        np.array([a.J_m for a in axes if a]),
-        np.array([a.B_m for a in axes if a]),
-        np.array([a.K_m for a in axes if a]),
-        np.array([p.x_e for p in surfaces]),
-        np.array([p.c_e for p in surfaces]),
-        np.stack(
-            [
-                np.broadcast_to(Surface(p).stiffness(t, g["s"]), t.shape)
-                for p, g in zip(surfaces, sig, strict=True)
-            ],
-            axis=1,
-        ),
+    k_e = np.stack(
+        [
+            np.broadcast_to(Surface(p).stiffness(t, g["s"]), t.shape)
+            for p, g in zip(surfaces, sig, strict=True)
+        ],
+        axis=1,
+    )
+    axis = ServoAxis(
+        stack_params([s.axis for s in scenarios if s.axis is not None]),
+        Surface(stack_params(surfaces, ("x_e", "c_e", "keep_force"))),
+        base.dt,
     )
     x0 = np.array(
         [s.reference.x0 if s.reference.x0 is not None else s.surface.x_e for s in scenarios]
     )
-    sensors = [s.sensor for s in scenarios]
-    sensor = BatchSensor(
-        *(
-            np.array([getattr(p, name) for p in sensors])
-            for name in ("noise_std", "bias", "omega_c", "seed", "delay")
-        )
-    )
-    out = simulate_batch(compensator, plant, x_r=x_r, F_r=F_r, x0=x0, sensor=sensor)
+    sensor = ForceSensor(stack_params([s.sensor for s in scenarios]), base.dt)
+    out = simulate_batch(compensator, axis, sensor, k_e=k_e, x_r=x_r, F_r=F_r, x0=x0)
     if F_r is not None:
         target = F_r
     elif "F_m" in out:
@@ -128,9 +113,8 @@ def run_chunk(campaign: Campaign, runs: list[dict[str, Any]]) -> pd.DataFrame:
     rows = []
     for i, run in enumerate(runs):
         row = {**run, **metrics(t, out["F"][:, i], target[:, i])}
-        for gain in GAIN_SIGNALS:
-            if gain in out:
-                row[f"final_{gain}"] = float(out[gain][-1, i])
+        for gain in compensator.gains:
+            row[f"final_{gain}"] = float(out[gain][-1, i])
         rows.append(row)
     return pd.DataFrame(rows)
 

@@ -4,7 +4,8 @@ Admittance (explicit force control, Section 4): :class:`PID`, :class:`AdaptivePI
 :class:`AdaptivePID`, :class:`AdaptivePIDVelocity`. Compliance (implicit force control,
 Section 5): :class:`Lag`, :func:`damping_control`, :class:`LagFeedforward`,
 :class:`Impedance`, :class:`StabilityBeta`, :class:`MRACompliance`. Cartesian use
-(Section 2): :class:`CartesianCompliance`.
+(Section 2): :class:`CartesianCompliance`. Every loop turns a sample into a command
+through :class:`ControlStage`, with a :class:`Supervisor` as its optional output stage.
 """
 
 from .adaptive_compliance import MRACompliance, MRACParams, StabilityBeta, StabilityBetaParams
@@ -16,7 +17,7 @@ from .adaptive_pid import (
     lyapunov_weights,
 )
 from .admittance import PID, AdaptivePI, AdaptivePIParams, PIDParams
-from .base import Compensator
+from .base import Compensator, Wrapper
 from .cartesian import CartesianCompliance
 from .compliance import (
     Impedance,
@@ -28,6 +29,7 @@ from .compliance import (
     damping_control,
 )
 from .shaping import CollisionAvoidance
+from .stage import ControlStage
 from .supervisor import Fault, Supervisor, SupervisorParams
 
 __all__ = [
@@ -41,6 +43,7 @@ __all__ = [
     "CartesianCompliance",
     "CollisionAvoidance",
     "Compensator",
+    "ControlStage",
     "Fault",
     "Impedance",
     "ImpedanceParams",
@@ -55,6 +58,7 @@ __all__ = [
     "StabilityBetaParams",
     "Supervisor",
     "SupervisorParams",
+    "Wrapper",
     "damping_control",
     "lyapunov_weights",
 ]

@@ -117,6 +117,7 @@ class StabilityBeta(ForceFilterCompensator):
 
     inputs = ("F",)
     signal_names = ("beta", "F_hat", "x_f")
+    gains = ("beta",)
 
     def _initial_state(self) -> StabilityBetaState:
         return StabilityBetaState(beta=self.params.beta0)
@@ -213,6 +214,7 @@ class MRACompliance(ForceFilterCompensator):
 
     inputs = ("F", "x_r")
     signal_names = ("F_m", "e", "alpha", "beta", "F_hat", "x_f")
+    gains = ("alpha", "beta")
     integrals = ("int_eF", "int_eFdot", "S", "int_alpha", "int_beta")
 
     def __init__(self, params: MRACParams) -> None:

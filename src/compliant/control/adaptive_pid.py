@@ -153,6 +153,7 @@ class AdaptivePID(Compensator):
     mode = "admittance"
     inputs = ("F_r", "F")
     signal_names = ("e", "e_m", "g", "k_p", "k_d", "x_f")
+    gains = ("g", "k_p", "k_d")
     integrals = ("int_q", "int_qe", "int_qd")
 
     def __init__(self, params: AdaptivePIDParams) -> None:
@@ -279,6 +280,7 @@ class AdaptivePIDVelocity(Compensator):
     mode = "admittance"
     inputs = ("F_r", "F", "v")
     signal_names = ("e", "g", "k_p", "k_v", "x_f")
+    gains = ("g", "k_p", "k_v")
     integrals = ("int_q", "int_qe", "int_qv", "int_g", "int_k_p", "int_k_v")
 
     def __init__(self, params: AdaptivePIDVelocityParams) -> None:

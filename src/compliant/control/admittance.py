@@ -121,6 +121,7 @@ class AdaptivePI(Compensator):
     mode = "admittance"
     inputs = ("F_r", "F")
     signal_names = ("e", "k_p", "x_f")
+    gains = ("k_p",)
     integrals = ("integral",)
 
     def __init__(self, params: AdaptivePIParams) -> None:

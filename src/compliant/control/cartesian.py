@@ -2,10 +2,10 @@
 
 Section 2 models each Cartesian coordinate of a position-controlled arm as an independent
 servo, which is what lets one scalar compensator act on each axis. A
-:class:`CartesianCompliance` holds a compensator for each selected axis of the task frame
-and leaves the others position-controlled: its ``step`` turns the force measured in the
-task frame into the offset of the commanded position from the reference,
-``X_c = X_r + offset`` (``+x_f`` for an admittance axis, ``-x_f`` for a compliance axis).
+:class:`CartesianCompliance` holds a control stage (:class:`compliant.control.ControlStage`)
+for each selected axis of the task frame and leaves the others position-controlled: its
+``step`` turns the force measured in the task frame into the commanded position ``X_c``:
+``x_r + x_f`` on an admittance axis, ``x_r - x_f`` on a compliance axis, ``x_r`` elsewhere.
 """
 
 from __future__ import annotations
@@ -16,6 +16,7 @@ from typing import Any
 import numpy as np
 
 from .base import Compensator
+from .stage import ControlStage
 
 __all__ = ["AXES", "CartesianCompliance"]
 
@@ -24,61 +25,66 @@ AXES = ("x", "y", "z")
 
 
 class CartesianCompliance:
-    """Compensators on a selection of task axes; the others follow their reference.
+    """Control stages on a selection of task axes; the others follow their reference.
 
     >>> from compliant.control import AdaptivePI, AdaptivePIParams
     >>> c = CartesianCompliance({"y": AdaptivePI(AdaptivePIParams(0.001, 0.004, 0.1, 1e-4))})
     >>> c.selection
     (False, True, False)
-    >>> c.step(np.array([0.0, 4.0, 0.0]), F_r=np.array([0.0, 10.0, 0.0]),
-    ...        x_r=np.zeros(3)).round(4).tolist()
+    >>> c.step(np.array([0.0, 4.0, 0.0]), np.zeros(3), F_r=np.array([0.0, 10.0, 0.0])
+    ...        ).round(4).tolist()
     [0.0, 0.0456, 0.0]
     """
 
-    def __init__(self, compensators: Mapping[str, Compensator]) -> None:
-        unknown = set(compensators) - set(AXES)
-        if unknown or not compensators:
+    def __init__(self, stages: Mapping[str, ControlStage | Compensator]) -> None:
+        unknown = set(stages) - set(AXES)
+        if unknown or not stages:
             raise ValueError(
-                f"CartesianCompliance: axes must be some of {AXES}, got {sorted(compensators)}"
+                f"CartesianCompliance: axes must be some of {AXES}, got {sorted(stages)}"
             )
-        for axis, c in compensators.items():
-            if c.inputs not in (("F_r", "F"), ("F",), ("F", "x_r")):
-                raise TypeError(f"CartesianCompliance: the {axis} compensator takes {c.inputs}")
-        self.compensators = {a: compensators[a] for a in AXES if a in compensators}
-        self.selection = tuple(a in compensators for a in AXES)
-        self._index = {a: AXES.index(a) for a in self.compensators}
-        self._offset = np.zeros(3)
+        self.stages = {
+            a: s if isinstance(s, ControlStage) else ControlStage(s)
+            for a in AXES
+            if (s := stages.get(a)) is not None
+        }
+        self.selection = tuple(a in stages for a in AXES)
+        self._index = tuple((AXES.index(a), s) for a, s in self.stages.items())
+        self._needs_F_r = [a for a, s in self.stages.items() if "F_r" in s.law.inputs]
+        self._zero = np.zeros(3)
 
     def reset(self) -> None:
-        """Reset every compensator."""
-        for c in self.compensators.values():
-            c.reset()
+        """Reset every axis's stage."""
+        for s in self.stages.values():
+            s.reset()
 
     def step(
-        self, F: np.ndarray, *, F_r: np.ndarray | None = None, x_r: np.ndarray | None = None
+        self,
+        F: np.ndarray,
+        X_r: np.ndarray,
+        *,
+        F_r: np.ndarray | None = None,
+        X_e: np.ndarray | None = None,
+        V: np.ndarray | None = None,
+        counter: int | None = None,
     ) -> np.ndarray:
-        """One sample: task-frame force ``F`` (3,) in, the command offset (3,) out.
+        """One sample: the commanded position ``X_c`` (3,) in the task frame.
 
-        ``F_r``: force setpoints (admittance axes); ``x_r``: reference penetrations, the
-        reference measured from the nominal surface (compliance axes with a target model).
+        ``F``: measured force (3,), task frame; ``X_r``: reference position (3,);
+        ``F_r``: force setpoints (admittance axes); ``X_e``: where the surface is along
+        each axis (laws with a target model); ``V``: measured velocity (3,).
         """
-        offset = self._offset
-        for axis, c in self.compensators.items():
-            i = self._index[axis]
-            if c.inputs == ("F_r", "F"):
-                if F_r is None:
-                    raise ValueError(f"CartesianCompliance: the {axis} axis needs F_r")
-                x_f = c.step(F_r[i], F[i])
-            elif c.inputs == ("F",):
-                x_f = c.step(F[i])
-            else:
-                if x_r is None:
-                    raise ValueError(f"CartesianCompliance: the {axis} axis needs x_r")
-                x_f = c.step(F[i], x_r[i])
-            offset[i] = x_f if c.mode == "admittance" else -x_f
-        return offset.copy()
+        if F_r is None:
+            if self._needs_F_r:
+                raise ValueError(f"CartesianCompliance: the {self._needs_F_r[0]} axis needs F_r")
+            F_r = self._zero
+        X_e = self._zero if X_e is None else X_e
+        V = self._zero if V is None else V
+        X_c = np.array(X_r, dtype=float)
+        for i, stage in self._index:
+            X_c[i] = stage.step(F[i], F_r=F_r[i], x_r=X_r[i], v=V[i], x_e=X_e[i], counter=counter)
+        return X_c
 
     @property
     def signals(self) -> dict[str, Any]:
-        """Each compensator's signals, keyed ``axis.symbol`` (``y.k_p``)."""
-        return {f"{a}.{k}": v for a, c in self.compensators.items() for k, v in c.signals.items()}
+        """Each axis's signals, keyed ``axis.symbol`` (``y.k_p``)."""
+        return {f"{a}.{k}": v for a, s in self.stages.items() for k, v in s.signals.items()}

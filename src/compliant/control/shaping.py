@@ -16,13 +16,15 @@ from typing import Any
 import numpy as np
 
 from .._numeric import require_finite
-from .base import Compensator
+from .base import Compensator, Wrapper
 
 __all__ = ["CollisionAvoidance"]
 
 
-class CollisionAvoidance(Compensator):
+class CollisionAvoidance(Wrapper):
     """Collision avoidance (8) around an admittance compensator: ``step(F_v) -> x_f``.
+
+    ``F_T``: the virtual-force threshold (force units, lb or N).
 
     >>> from compliant.control import PID, PIDParams
     >>> c = CollisionAvoidance(PID(PIDParams(dt=0.001, k_p=0.5, k_i=0.0)), F_T=5.0)
@@ -30,7 +32,6 @@ class CollisionAvoidance(Compensator):
     (0.0, -1.0)
     """
 
-    mode = "admittance"
     inputs = ("F",)
 
     def __init__(self, compensator: Compensator, F_T: float) -> None:
@@ -39,17 +40,8 @@ class CollisionAvoidance(Compensator):
                 f"collision avoidance needs an admittance compensator taking (F_r, F), "
                 f"not {type(compensator).__name__}"
             )
-        self.inner = compensator
+        super().__init__(compensator)
         self.F_T = F_T
-        self.params = compensator.params
-        self.signal_names = compensator.signal_names  # type: ignore[misc]
-
-    @property
-    def state(self) -> Any:
-        return self.inner.state
-
-    def reset(self, state: Any = None) -> None:
-        self.inner.reset(state)
 
     def step(self, F_v: Any) -> Any:
         """One sample of the virtual force ``F_v`` in, ``x_f`` out."""

@@ -26,7 +26,7 @@ from dataclasses import dataclass, field
 from typing import Any, Literal
 
 from .._numeric import check_params
-from .base import Compensator
+from .base import Compensator, Wrapper
 
 __all__ = ["Fault", "Supervisor", "SupervisorParams", "limit_command"]
 
@@ -35,7 +35,10 @@ __all__ = ["Fault", "Supervisor", "SupervisorParams", "limit_command"]
 class SupervisorParams:
     """Limits of the supervised loop (units of the compensator: inch, lb, s in the paper's).
 
-    ``inf`` switches a limit off. ``dt`` must be the compensator's. The force stop fires
+    ``x_f_max`` (in), ``rate_max`` (in/s) and ``accel_max`` (in/s^2) bound the command
+    ``x_f``; ``F_stop`` (lb) is the force stop; ``retract_speed`` and ``approach_speed``
+    are in in/s, ``contact_force`` in lb, ``F_stop_lead`` in s; the period is the
+    compensator's ``params.dt``. ``inf`` switches a limit off. The force stop fires
     when ``F + F_stop_lead dF/dt`` exceeds ``F_stop`` (``dF/dt`` from the last two good
     samples): a lead of about the servo's lag stops a force that is about to cross.
 
@@ -51,7 +54,6 @@ class SupervisorParams:
     integrals are held), so a gain is never driven further out than one sample's step.
     """
 
-    dt: float
     x_f_max: float = math.inf
     rate_max: float = math.inf
     accel_max: float = math.inf
@@ -69,7 +71,6 @@ class SupervisorParams:
         check_params(
             self,
             positive=(
-                "dt",
                 "x_f_max",
                 "rate_max",
                 "accel_max",
@@ -145,12 +146,12 @@ def limit_command(
     return x_new, (x_new - x) / dt
 
 
-class Supervisor(Compensator):
+class Supervisor(Wrapper):
     """Supervises ``compensator`` (module docstring); ``step(*inputs, counter=None)``.
 
     >>> from compliant.control import AdaptivePI, AdaptivePIParams
     >>> pi = AdaptivePI(AdaptivePIParams(dt=0.001, k_p0=0.004, k_i=0.1, alpha=1e-4))
-    >>> sup = Supervisor(pi, SupervisorParams(dt=0.001, rate_max=1.0, F_stop=50.0))
+    >>> sup = Supervisor(pi, SupervisorParams(rate_max=1.0, F_stop=50.0))
     >>> sup.step(10.0, 0.0)     # x_f of the PI would be 0.014; 1 in/s allows 0.001 a sample
     0.001
     >>> sup.step(10.0, float("nan")), sup.faulted, sup.faults[0].kind
@@ -158,16 +159,10 @@ class Supervisor(Compensator):
     """
 
     def __init__(self, compensator: Compensator, params: SupervisorParams) -> None:
-        if not math.isclose(compensator.params.dt, params.dt, rel_tol=1e-12):
-            raise ValueError(
-                f"Supervisor dt {params.dt} differs from the compensator's {compensator.params.dt}"
-            )
-        self.inner = compensator
-        self.mode = compensator.mode  # type: ignore[misc]
+        super().__init__(compensator)
         self.inputs = compensator.inputs  # type: ignore[misc]
-        self.signal_names = compensator.signal_names  # type: ignore[misc]
         self.sup = params
-        self.params = compensator.params
+        self.dt = compensator.params.dt  # the period: the compensator's
         self._retract = -1.0 if compensator.mode == "admittance" else 1.0  # away from the surface
         self._F_index = compensator.inputs.index("F")
         for name, _, _ in params.gain_bounds:
@@ -179,13 +174,10 @@ class Supervisor(Compensator):
                 raise ValueError(
                     f"Supervisor: {type(compensator).__name__} adapts nothing by integration"
                 )
+        self._held = (*compensator.integrals, *(b[0] for b in params.gain_bounds))
         self.supervision = SupervisorState()
         self._old: Compensator | None = None  # the compensator before a retune, for one sample
         self._blend_samples = 1
-
-    @property
-    def state(self) -> Any:
-        return self.inner.state
 
     @property
     def faulted(self) -> bool:
@@ -226,7 +218,7 @@ class Supervisor(Compensator):
         if not isinstance(F, int | float) or not math.isfinite(F):
             self._fault("non-finite", f"F = {F!r}")
             return None
-        rate = 0.0 if s.last_F is None else (float(F) - s.last_F) / p.dt
+        rate = 0.0 if s.last_F is None else (float(F) - s.last_F) / self.dt
         s.dropped, s.last_F = 0, float(F)
         if counter is not None:
             s.last_counter = counter
@@ -247,12 +239,10 @@ class Supervisor(Compensator):
         """
         if not (math.isfinite(blend_time) and blend_time > 0):
             raise ValueError(f"retune: blend_time must be finite and > 0, got {blend_time!r}")
-        if not math.isclose(params.dt, self.sup.dt, rel_tol=1e-12):
-            raise ValueError(f"retune: dt {params.dt} differs from the supervisor's {self.sup.dt}")
-        new = type(self.inner)(params)
-        new.reset(self.inner.state)
-        self._old, self.inner, self.params = self.inner, new, params
-        self._blend_samples = max(1, round(blend_time / self.sup.dt))
+        if not math.isclose(params.dt, self.dt, rel_tol=1e-12):
+            raise ValueError(f"retune: dt {params.dt} differs from the loop's {self.dt}")
+        self._old, self.inner = self.inner, self.inner.retuned(params)
+        self._blend_samples = max(1, round(blend_time / self.dt))
 
     def _compensate(self, args: list[Any]) -> float:
         """The compensator's command, with a retune's offset fading out."""
@@ -286,20 +276,16 @@ class Supervisor(Compensator):
                 F -= s.bias
                 if self.mode == "admittance" and p.contact_force > 0 and abs(F) <= p.contact_force:
                     if math.isfinite(p.approach_speed):  # out of contact: a defined approach
-                        target = s.x_f + p.approach_speed * p.dt
+                        target = s.x_f + p.approach_speed * self.dt
                 else:
-                    state = self.inner.state
-                    frozen = {
-                        name: getattr(state, name)
-                        for name in (*self.inner.integrals, *(b[0] for b in p.gain_bounds))
-                    }
+                    frozen = self.inner.snapshot(self._held)
                     args = list(inputs)
                     args[self._F_index] = F
                     target = self._compensate(args)
         if s.faulted and p.stop == "retract":
-            target = s.x_f + self._retract * p.retract_speed * p.dt
+            target = s.x_f + self._retract * p.retract_speed * self.dt
         s.x_f, s.rate = limit_command(
-            target, s.x_f, s.rate, p.dt, p.x_f_max, p.rate_max, p.accel_max
+            target, s.x_f, s.rate, self.dt, p.x_f_max, p.rate_max, p.accel_max
         )
         outward = frozen is not None and any(
             (value > hi and value > frozen[name]) or (value < lo and value < frozen[name])
@@ -307,8 +293,6 @@ class Supervisor(Compensator):
             for value in (getattr(self.inner.state, name),)
         )
         if frozen and (s.x_f != target or outward):  # anti-windup and projection: hold integrals
-            state = self.inner.state
-            for name, value in frozen.items():
-                setattr(state, name, value)
+            self.inner.restore(frozen)
         s.k += 1
         return s.x_f

@@ -14,12 +14,13 @@ changes is integrated again by RK4 sub-steps that re-evaluate the regime at ever
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 import scipy.linalg
 
 from .._numeric import check_params, require_finite
-from .environment import Surface
+from .environment import Surface, contact_force
 
 __all__ = ["ServoAxis", "ServoAxisParams"]
 
@@ -70,8 +71,31 @@ class ServoAxisParams:
         return self.b * k_e / self.b_prime(k_e)
 
 
+def transition(J_m: Any, B_m: Any, K_m: Any, k: Any, c: Any, dt: float) -> np.ndarray:
+    """The exact one-period map of (1) in contact regime ``(k, c)``, ``x_c`` held.
+
+    ``[x, x']`` one period later is ``[[f00, f01], [f10, f11]] [x, x'] + [g0, g1] u`` with
+    ``u = (K_m x_c + k x_e)/J_m``; returns ``(..., 6)``: ``f00, f01, f10, f11, g0, g1``,
+    the matrix exponential of the augmented system (arrays: one per loop, batched).
+    """
+    shape = np.broadcast(J_m, B_m, K_m, k, c).shape
+    M = np.zeros((*shape, 3, 3))
+    M[..., 0, 1] = 1.0
+    M[..., 1, 0] = -(K_m + k) / J_m
+    M[..., 1, 1] = -(B_m + c) / J_m
+    M[..., 1, 2] = 1.0
+    E = scipy.linalg.expm(M * dt)
+    return np.stack(
+        [E[..., 0, 0], E[..., 0, 1], E[..., 1, 0], E[..., 1, 1], E[..., 0, 2], E[..., 1, 2]], -1
+    )
+
+
 class ServoAxis:
     """The axis coupled to a :class:`Surface`, advanced one control period at a time.
+
+    Positions in inch (or m), velocities in/s, stiffness lb/in: consistent units. The
+    parameters and the surface may hold arrays of ``n`` independent loops, and then
+    ``advance`` steps them all (the batch engine): the same model either way.
 
     >>> from compliant.models import Surface, SurfaceParams
     >>> servo = ServoAxisParams.from_ab(10.0, 100.0, 1e4)
@@ -90,56 +114,82 @@ class ServoAxis:
             raise ValueError(f"ServoAxis.dt must be finite and > 0, got {dt!r}")
         self.params = params
         self.surface = surface
-        self.dt = dt
+        self.dt = dt  # the control period (s): x_c is held over it
         self._cache: dict[tuple[float, float], tuple[float, ...]] = {}
+        self._table: tuple[Any, np.ndarray] | None = None  # arrays: (k_e, (3, n, 6))
         self.events = 0  # periods that needed RK4 because the regime changed
 
-    def _exact(self, k: float, c: float) -> tuple[float, ...]:
-        """``(phi00, phi01, phi10, phi11, psi0, psi1)`` of one period in regime ``(k, c)``."""
-        key = (k, c)
-        if key not in self._cache:
-            p = self.params
-            M = np.zeros((3, 3))
-            M[0, 1] = 1.0
-            M[1, 0] = -(p.K_m + k) / p.J_m
-            M[1, 1] = -(p.B_m + c) / p.J_m
-            M[1, 2] = 1.0
-            E = scipy.linalg.expm(M * self.dt)
-            self._cache[key] = tuple(
-                float(E[i, j]) for i, j in ((0, 0), (0, 1), (1, 0), (1, 1), (0, 2), (1, 2))
-            )
-        return self._cache[key]
+    def _exact(self, k: Any, c: Any, k_e: Any) -> tuple[Any, ...]:
+        """``(f00, f01, f10, f11, g0, g1)`` of one period in regime ``(k, c)``.
 
-    def acceleration(self, x: float, v: float, x_c: float, k_e: float) -> float:
+        Floats: cached per ``(k, c)``. Arrays: the three regimes of every loop (free,
+        moving in, moving out), computed again when ``k_e`` changes, indexed per loop.
+        """
+        p = self.params
+        if isinstance(k, float):
+            key = (k, c)
+            if key not in self._cache:
+                E = transition(p.J_m, p.B_m, p.K_m, k, c, self.dt)
+                self._cache[key] = tuple(float(v) for v in E)
+            return self._cache[key]
+        if self._table is None or not np.array_equal(self._table[0], k_e):
+            zero = np.zeros_like(k_e)
+            regimes = ((zero, zero), (k_e, self.surface.params.c_e), (k_e, zero))
+            E = np.stack([transition(p.J_m, p.B_m, p.K_m, kr, cr, self.dt) for kr, cr in regimes])
+            self._table = (np.array(k_e), E)
+        regime = (k != 0.0) * (1 + (c == 0.0))  # 0 free, 1 moving in (c > 0), 2 (k, 0)
+        return tuple(self._table[1][regime, np.arange(len(regime))].T)
+
+    def acceleration(self, x: Any, v: Any, x_c: Any, k_e: Any) -> Any:
         """``x''`` from (1) with the surface's force at ``(x, v)``."""
         p = self.params
         return (-p.B_m * v - p.K_m * (x - x_c) - self.surface.force(x, v, k_e)) / p.J_m
 
-    def advance(self, x: float, v: float, x_c: float, k_e: float) -> tuple[float, float]:
+    def advance(self, x: Any, v: Any, x_c: Any, k_e: Any) -> tuple[Any, Any]:
         """Position and velocity one period later, ``x_c`` held and stiffness ``k_e``."""
         require_finite(x_c, "commanded position x_c")
-        surface = self.surface
+        surface, p = self.surface, self.params
         k, c = surface.coefficients(x, v, k_e)
-        f00, f01, f10, f11, g0, g1 = self._exact(k, c)
-        u = (self.params.K_m * x_c + k * surface.x_e) / self.params.J_m
+        f00, f01, f10, f11, g0, g1 = self._exact(k, c, k_e)
+        u = (p.K_m * x_c + k * surface.x_e) / p.J_m
         x1 = f00 * x + f01 * v + g0 * u
         v1 = f10 * x + f11 * v + g1 * u
-        if surface.coefficients(x1, v1, k_e) == (k, c):
-            return x1, v1
-        self.events += 1
-        return self._rk4(x, v, x_c, k_e)
+        k1, c1 = surface.coefficients(x1, v1, k_e)
+        if isinstance(k, float):
+            if (k1, c1) == (k, c):
+                return x1, v1
+            self.events += 1
+            return self._rk4(x, v, x_c, k_e)
+        changed = np.flatnonzero((k1 != k) | (c1 != c))  # a regime of other (k, c)
+        if len(changed):
+            self.events += len(changed)
+            x1[changed], v1[changed] = self._rk4(
+                x[changed], v[changed], x_c[changed], k_e[changed], changed, len(x)
+            )
+        return x1, v1
 
-    def _rk4(self, x: float, v: float, x_c: float, k_e: float) -> tuple[float, float]:
+    def _rk4(
+        self, x: Any, v: Any, x_c: Any, k_e: Any, loops: Any = None, n: int = 0
+    ) -> tuple[Any, Any]:
+        """RK4 sub-steps over one period that re-evaluate the regime at every stage
+        (``loops``: the indices of the ``n`` loops this is for, when stepping arrays)."""
         h = self.dt / self.RK4_SUBSTEPS
-        acc = self.acceleration
+        p, surface = self.params, self.surface
+        J, B, K, x_e, c_e = p.J_m, p.B_m, p.K_m, surface.x_e, surface.params.c_e
+        if loops is not None:
+            J, B, K, x_e, c_e = (np.broadcast_to(a, (n,))[loops] for a in (J, B, K, x_e, c_e))
+
+        def acc(x: Any, v: Any) -> Any:
+            return (-B * v - K * (x - x_c) - contact_force(x, v, k_e, x_e, c_e)) / J
+
         for _ in range(self.RK4_SUBSTEPS):
-            a1 = acc(x, v, x_c, k_e)
-            a2 = acc(x + 0.5 * h * v, v + 0.5 * h * a1, x_c, k_e)
+            a1 = acc(x, v)
+            a2 = acc(x + 0.5 * h * v, v + 0.5 * h * a1)
             v2 = v + 0.5 * h * a1
-            a3 = acc(x + 0.5 * h * v2, v + 0.5 * h * a2, x_c, k_e)
+            a3 = acc(x + 0.5 * h * v2, v + 0.5 * h * a2)
             v3 = v + 0.5 * h * a2
-            a4 = acc(x + h * v3, v + h * a3, x_c, k_e)
+            a4 = acc(x + h * v3, v + h * a3)
             v4 = v + h * a3
-            x += h * (v + 2.0 * v2 + 2.0 * v3 + v4) / 6.0
-            v += h * (a1 + 2.0 * a2 + 2.0 * a3 + a4) / 6.0
+            x = x + h * (v + 2.0 * v2 + 2.0 * v3 + v4) / 6.0
+            v = v + h * (a1 + 2.0 * a2 + 2.0 * a3 + a4) / 6.0
         return x, v

@@ -13,7 +13,14 @@ import numpy as np
 
 from .._numeric import as_number, check_params
 
-__all__ = ["FreeSpace", "Surface", "SurfaceParams", "series_stiffness"]
+__all__ = [
+    "FreeSpace",
+    "Surface",
+    "SurfaceParams",
+    "contact_coefficients",
+    "contact_force",
+    "series_stiffness",
+]
 
 
 def series_stiffness(k_en: Any, k_sn: Any) -> Any:
@@ -83,23 +90,56 @@ class SurfaceParams:
                 )
 
 
+def contact_coefficients(x: Any, v: Any, k_e: Any, x_e: Any, c_e: Any) -> tuple[Any, Any]:
+    """``(k, c)`` of the contact regime at ``(x, v)``: the force is ``k (x - x_e) + c v``.
+
+    Out of contact (``x <= x_e``, or ``k_e = 0``: no surface) ``(0, 0)``; in contact
+    moving in (``v > 0``) ``(k_e, c_e)``; moving out ``(k_e, 0)``. Floats or arrays
+    (elementwise), the same arithmetic for both.
+    """
+    contact = (x > x_e) & (k_e != 0.0)
+    return k_e * contact, c_e * (contact & (v > 0.0))
+
+
+def contact_force(x: Any, v: Any, k_e: Any, x_e: Any, c_e: Any) -> Any:
+    """The contact force of the surface of Section 6 (lb for inch and lb/in; N for SI).
+
+    ``F = k_e (x - x_e) + c_e x'`` in contact moving in, ``k_e (x - x_e)`` moving out, 0
+    out of contact: a spring with the one-directional damper (:func:`contact_coefficients`).
+    """
+    k, c = contact_coefficients(x, v, k_e, x_e, c_e)
+    return k * (x - x_e) + c * v
+
+
 class Surface:
-    """The contact model: stiffness over time and position, and the regime's force law."""
+    """The contact model: stiffness over time and position, and the regime's force law.
+
+    Its parameters may be arrays of ``n`` loops (``x_e``, ``c_e``, ``keep_force``): every
+    method then works elementwise, as the batch engine steps it.
+    """
 
     def __init__(self, params: SurfaceParams) -> None:
         self.params = params
-        self.x_e = params.x_e  # where the surface's spring is at rest now (see ``keep_force``)
+        self.x_e: Any = params.x_e  # where the spring is at rest now (see ``keep_force``)
 
     def reset(self) -> None:
         """The surface back where its parameters put it."""
-        self.x_e = self.params.x_e
+        self.x_e = as_number(self.params.x_e)
 
-    def change(self, x: float, k_old: float, k_new: float) -> None:
+    def change(self, x: Any, k_old: Any, k_new: Any) -> None:
         """At a stiffness change with the tool at ``x``: with ``keep_force``, move the rest
         position so that the force is continuous (a layer of the new material begins at
         the tool's depth); otherwise the force jumps with the stiffness."""
-        if self.params.keep_force and k_old > 0 and k_new > 0 and x > self.x_e:
-            self.x_e = x - (k_old / k_new) * (x - self.x_e)
+        moved = (
+            np.asarray(self.params.keep_force)
+            & (k_old != k_new)
+            & (k_old > 0)
+            & (k_new > 0)
+            & (x > self.x_e)
+        )
+        if np.any(moved):
+            ratio = k_old / np.where(moved, k_new, 1.0)
+            self.x_e = as_number(np.where(moved, x - ratio * (x - self.x_e), self.x_e))
 
     def stiffness(self, t: Any, s: Any = 0.0) -> np.ndarray:
         """Effective stiffness ``k_e`` (sensor in series) at times ``t`` and positions ``s``."""
@@ -117,19 +157,13 @@ class Surface:
             k_e = np.where((t >= t0) & (t < t1), 0.0, k_e)
         return as_number(k_e)
 
-    def coefficients(self, x: float, v: float, k_e: float) -> tuple[float, float]:
-        """``(k, c)`` of the regime at ``(x, v)``: the force is ``k (x - x_e) + c v``.
+    def coefficients(self, x: Any, v: Any, k_e: Any) -> tuple[Any, Any]:
+        """``(k, c)`` of the regime at ``(x, v)`` (:func:`contact_coefficients`)."""
+        return contact_coefficients(x, v, k_e, self.x_e, self.params.c_e)
 
-        ``k_e = 0`` is no surface (``absent``): no spring and no damper.
-        """
-        if x <= self.x_e or k_e == 0.0:
-            return 0.0, 0.0
-        return (k_e, self.params.c_e) if v > 0.0 else (k_e, 0.0)
-
-    def force(self, x: float, v: float, k_e: float) -> float:
-        """Contact force ``F`` (SPEC §6): 0 out of contact, spring plus damper moving in."""
-        k, c = self.coefficients(x, v, k_e)
-        return k * (x - self.x_e) + c * v
+    def force(self, x: Any, v: Any, k_e: Any) -> Any:
+        """Contact force ``F`` at ``(x, v)`` with stiffness ``k_e`` (:func:`contact_force`)."""
+        return contact_force(x, v, k_e, self.x_e, self.params.c_e)
 
 
 class FreeSpace(Surface):
@@ -137,9 +171,6 @@ class FreeSpace(Surface):
 
     def __init__(self) -> None:
         super().__init__(SurfaceParams())
-
-    def coefficients(self, x: float, v: float, k_e: float) -> tuple[float, float]:
-        return 0.0, 0.0
 
     def stiffness(self, t: Any, s: Any = 0.0) -> Any:
         return np.zeros(np.broadcast(np.asarray(t), np.asarray(s)).shape)

@@ -11,7 +11,8 @@ from ..control.adaptive_compliance import TargetModel
 from ..control.base import Compensator
 from ..control.registry import COMPENSATORS
 from ..control.shaping import CollisionAvoidance
-from ..control.supervisor import Supervisor, SupervisorParams
+from ..control.stage import ControlStage
+from ..control.supervisor import SupervisorParams
 from ..models import (
     FaultInjector,
     ForceSensor,
@@ -88,11 +89,10 @@ def run(scenario: Scenario) -> Result:
         else:
             compensator = CollisionAvoidance(compensator, scenario.proximity.F_T)
             sig["F_r"] = np.full_like(sig["t"], scenario.proximity.F_T)
+    supervisor = None
     if scenario.supervisor is not None:
-        params = build_dataclass(
-            SupervisorParams, {**scenario.supervisor, "dt": scenario.dt}, "supervisor"
-        )
-        compensator = Supervisor(compensator, params)
+        supervisor = build_dataclass(SupervisorParams, scenario.supervisor, "supervisor")
+    stage = ControlStage(compensator, supervisor)
     faults = FaultInjector(scenario.faults, scenario.dt) if scenario.faults.active else None
     if scenario.arm is not None:
         if faults is not None:
@@ -101,7 +101,7 @@ def run(scenario: Scenario) -> Result:
         from ..arm.loop import simulate_arm
 
         return simulate_arm(
-            compensator,
+            stage,
             Arm(scenario.arm, scenario.dt),
             Surface(scenario.surface),
             sensor,
@@ -116,7 +116,7 @@ def run(scenario: Scenario) -> Result:
     assert scenario.axis is not None
     surface = FreeSpace() if probe is not None else Surface(scenario.surface)
     return simulate(
-        compensator,
+        stage,
         ServoAxis(scenario.axis, surface, scenario.dt),
         sensor,
         x_r=sig["x_r"],

@@ -386,7 +386,7 @@ def _validate(data: dict[str, Any], where: str) -> Scenario:
     supervisor = None
     if "supervisor" in data:
         supervisor = dict(data["supervisor"]) if isinstance(data["supervisor"], dict) else {}
-        build_dataclass(SupervisorParams, {**supervisor, "dt": dt}, "supervisor")
+        build_dataclass(SupervisorParams, supervisor, "supervisor")
     sweep = None
     if "sweep" in data:
         table = data["sweep"]
