@@ -135,3 +135,34 @@ def test_sensor_noise_bias_filter_and_delay_match_the_scalar_sensor():
         r = scalar_run(pi, servo[i], surfaces[i], np.full(SAMPLES, 0.2), F_r, sensors[i])
         np.testing.assert_allclose(batch["F"][:, i], r["F"], rtol=0, atol=1e-9)
         np.testing.assert_allclose(batch["x_f"][:, i], r["x_f"], rtol=0, atol=1e-9)
+
+
+def test_a_force_continuous_stiffness_change_matches_the_scalar_loop():
+    """keep_force (the force continuous at the change, 100 -> 10,000 or 100 -> 1 lb/in):
+    the batch steps the scalar surface model, so it cannot drift from it."""
+    servo = ServoAxisParams.from_ab(10.0, 25.0, 1e4)
+    surfaces = [
+        SurfaceParams(k_en=100.0, changes=((2.0, k),), keep_force=keep)
+        for k in (1e4, 1.0)
+        for keep in (True, False)
+    ]
+    n = len(surfaces)
+    t = np.arange(SAMPLES) * DT
+    k_e = np.stack([Surface(s).stiffness(t) for s in surfaces], axis=1)
+    keep = stack_params(surfaces, ("x_e", "c_e", "keep_force"))
+    axis = ServoAxis(stack_params([servo] * n), Surface(keep), DT)
+    F_r = np.where(t < 1, 5 * (1 - np.cos(np.pi * t)), 10.0)
+    pi = AdaptivePIParams(DT, 0.002, 0.01, 1e-4)  # slow enough to be stable at 10,000 lb/in
+    batch = simulate_batch(
+        AdaptivePI(pi),
+        axis,
+        None,
+        k_e=k_e,
+        x_r=np.full((SAMPLES, n), 0.2),
+        F_r=np.repeat(F_r[:, None], n, 1),
+    )
+    for i in range(n):
+        r = scalar_run(AdaptivePI(pi), servo, surfaces[i], np.full(SAMPLES, 0.2), F_r)
+        np.testing.assert_allclose(batch["F"][:, i], r["F"], rtol=0, atol=1e-9)
+    before, after = batch["F"][1999], batch["F"][2000]
+    assert abs(after[0] - before[0]) < 0.05 and abs(after[1] - before[1]) > 5.0  # kept / jumped

@@ -10,7 +10,7 @@ import pytest
 from compliant.analysis import k_e_max_continuous, linearise
 from compliant.campaign import chunks_of, load_campaign, metrics, run_campaign
 from compliant.control import PIDParams
-from compliant.scenarios import ScenarioError, load
+from compliant.scenarios import ScenarioError, load, run
 
 SMALL = """
 name = "small"
@@ -140,3 +140,57 @@ def test_a_period_axis_makes_chunks_of_one_period_each(tmp_path):
     assert all(len({r["dt"] for r in chunk}) == 1 for chunk in chunks_of(campaign).values())
     results = run_campaign(campaign, tmp_path / "out")
     assert len(results) == 16 and set(results["dt"]) == {0.001, 0.002}
+
+
+def test_string_and_boolean_axes_run_and_match_single_runs(tmp_path):
+    """Axis values travel as data: a string (MRAC's alpha form) and a boolean (the surface's
+    keep_force) vary like numbers; each chunk holds one value of each, and every run equals
+    the same scenario run alone."""
+    path = tmp_path / "forms.toml"
+    path.write_text(
+        """
+name = "forms"
+duration = 3.0
+[axes."controller.alpha_form"]
+values = ["by-parts", "integral"]
+[axes."environment.keep_force"]
+values = [true, false]
+[[controllers]]
+name = "MRAC"
+scenario = "paper-6.2"
+set = ["environment.changes=[[1.5, 50.0]]", "controller.gamma1=1e-5"]
+"""
+    )
+    campaign = load_campaign(str(path))
+    assert [len(c) for c in chunks_of(campaign).values()] == [1, 1, 1, 1]
+    results = run_campaign(campaign, tmp_path / "out").set_index(
+        ["controller.alpha_form", "environment.keep_force"]
+    )
+    for form in ("by-parts", "integral"):
+        for keep in (True, False):
+            alone = load(
+                "paper-6.2",
+                [
+                    "duration=3.0",
+                    "environment.changes=[[1.5, 50.0]]",
+                    "controller.gamma1=1e-5",
+                    f"controller.alpha_form={form!r}".replace("'", '"'),
+                    f"environment.keep_force={str(keep).lower()}",
+                ],
+            )
+            r = run(alone)
+            row = results.loc[(form, keep)]
+            assert row["peak_force"] == pytest.approx(float(np.max(r["F"])), abs=1e-9)
+            assert row["final_alpha"] == pytest.approx(float(r["alpha"][-1]), abs=1e-12)
+    assert results.loc[("by-parts", True), "iae"] != results.loc[("by-parts", False), "iae"]
+    assert (
+        results.loc[("integral", True), "final_alpha"]
+        != results.loc[("by-parts", True), "final_alpha"]
+    )
+
+
+def test_two_controllers_with_one_name_are_refused(tmp_path):
+    path = tmp_path / "twice.toml"
+    path.write_text(SMALL.replace('name = "MRAC"', 'name = "adaptive PI"'))
+    with pytest.raises(ScenarioError, match="'adaptive PI' is used twice"):
+        load_campaign(str(path))

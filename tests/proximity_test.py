@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from compliant.control import PID, AdaptivePI, AdaptivePIParams, Lag, LagParams, PIDParams
+from compliant.control import PID, AdaptivePI, Lag, LagParams, PIDParams
 from compliant.control.shaping import CollisionAvoidance
 from compliant.models import (
     ProximitySensor,
@@ -143,7 +143,7 @@ def test_a_blind_start_is_handled_the_defined_way():
 def test_the_admittance_compensators_serve_proximity_unchanged(runs):
     scenario, r = runs["proximity-follow"]
     assert scenario.controller_type == "adaptive-pi"
-    pi = AdaptivePI(AdaptivePIParams(dt=scenario.dt, **scenario.controller))
+    pi = AdaptivePI(scenario.controller)
     np.testing.assert_array_equal(
         [pi.step(F_r, F) for F_r, F in zip(r["F_r"], r["F_v"], strict=True)], r["x_f"]
     )

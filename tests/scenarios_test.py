@@ -35,20 +35,20 @@ def test_servo_matches_the_open_loop_identification_of_6_1():
 
 def test_paper_6_2_beta_force_and_alpha(paper_6_2):
     r, scenario = paper_6_2, load("paper-6.2")
-    k_m = scenario.controller["k_m"]
+    k_m = scenario.controller.k_m
     for t, k_e in ((2.4, 100.0), (5.0, 25.0)):
         assert r.at("k_e", t) == k_e
         expected = beta_star(scenario.axis, k_m, k_e)  # 1/k_m - b'/(b k_e)
         assert r.at("beta", t) == pytest.approx(expected, rel=0.10)
         assert abs(r.at("F", t) - 10.0) <= 0.5
-    alpha0 = scenario.controller["alpha0"]
+    alpha0 = scenario.controller.alpha0
     assert np.max(np.abs(r["alpha"] / alpha0 - 1.0)) <= 0.5
     assert r.at("F_target", 0.0) == pytest.approx(2.5)  # F_m(0+) = k_m k_d y_r / tau_m
 
 
 def test_paper_6_1_force_and_gain(paper_6_1):
     r = paper_6_1
-    k_p0 = load("paper-6.1").controller["k_p0"]
+    k_p0 = load("paper-6.1").controller.k_p0
     assert abs(r.at("F", 5.0) - 10.0) <= 0.3
     assert r.at("k_p", 5.0) == pytest.approx(k_p0, rel=0.01)
     assert np.max(r.window("k_p", 2.5, 5.0)) > 1.5 * k_p0
@@ -75,7 +75,7 @@ def test_adaptive_pid_follows_its_reference_model_at_three_stiffnesses():
 
 def test_overrides_reach_any_field():
     s = load("paper-6.1", ["controller.k_i=0.05", "environment.changes=[]", "sensor.noise_std=0.1"])
-    assert s.controller["k_i"] == 0.05 and s.surface.changes == () and s.sensor.noise_std == 0.1
+    assert s.controller.k_i == 0.05 and s.surface.changes == () and s.sensor.noise_std == 0.1
     s = load("paper-6.1", ["axis.K_m=1e5", "controller={type='pi', k_p=0.004, k_i=0.1}"])
     assert s.controller_type == "pi" and s.axis.K_m == 1e5
     with pytest.raises(ScenarioError, match=r"controller\.k_p0: unknown key"):

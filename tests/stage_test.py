@@ -65,7 +65,7 @@ def test_the_velocity_form_runs_on_the_axis_and_in_a_batch_equal_to_it():
     scalar = run(scenario)
     assert abs(scalar.at("F", 5.0) - 10.0) < 0.2  # (20) reaches F_r on the paper's surface
     entry = COMPENSATORS["adaptive-pid-velocity"]
-    stage = ControlStage(entry.build(dt=DT, **scenario.controller))
+    stage = ControlStage(entry.compensator(scenario.controller))
     n, samples = 3, scenario.samples
     axis = ServoAxis(
         stack_params([scenario.axis] * n),

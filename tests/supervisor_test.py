@@ -208,7 +208,7 @@ def test_contact_loss_approach_speed_and_bounded_re_contact():
     r = run(scenario)
     absent = (r.t >= 2.0) & (r.t < 3.0)
     rate = np.abs(np.diff(r["x_f"])) / DT
-    approach = scenario.supervisor["approach_speed"]
+    approach = scenario.supervisor.approach_speed
     assert np.max(rate[absent[1:]][1:]) <= approach * (1 + 1e-9)  # the defined approach speed
     assert np.max(r.window("F", 3.0, 5.0)) <= 1.5 * 10.0  # re-contact peak
     assert abs(r.at("F", 5.0) - 10.0) < 0.5 and r.meta["faults"] == []
@@ -265,13 +265,13 @@ def test_bias_is_tared_from_free_space_samples():
 def test_stiffness_jump_is_stopped_near_the_threshold_in_a_safe_state():
     scenario = load("fault-stiffness-jump")
     r = run(scenario)
-    F_stop = scenario.supervisor["F_stop"]
+    F_stop = scenario.supervisor.F_stop
     faults = r.meta["faults"]
     assert faults and faults[0]["kind"] == "force" and faults[0]["t"] > 2.5
     assert np.max(r["F"]) <= 1.1 * F_stop  # the peak force within 10% of the threshold
     end = r.window("x_f", 4.5, 5.0)
     # retracted to the bound, at rest (the braking approaches it geometrically)
-    assert np.ptp(end) < 1e-6 and abs(end[-1] + scenario.supervisor["x_f_max"]) < 1e-6
+    assert np.ptp(end) < 1e-6 and abs(end[-1] + scenario.supervisor.x_f_max) < 1e-6
     assert np.max(r.window("F", 4.5, 5.0)) == 0.0  # off the surface
     unsupervised = run(load("fault-stiffness-jump", ["supervisor.F_stop=1e9"]))
     assert np.max(unsupervised["F"]) > 10 * F_stop  # the paper's gains are unstable there

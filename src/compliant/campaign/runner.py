@@ -21,7 +21,7 @@ import pandas as pd
 from ..control.adaptive_compliance import TargetModel
 from ..control.registry import COMPENSATORS
 from ..models import ForceSensor, ServoAxis, Surface
-from ..scenarios import Scenario, ScenarioError, load, signals
+from ..scenarios import Scenario, ScenarioError, signals, with_values
 from ..sim.batch import simulate_batch, stack_params
 from .metrics import metrics
 from .spec import Campaign
@@ -41,7 +41,7 @@ def chunks_of(campaign: Campaign) -> dict[str, list[dict[str, Any]]]:
         groups: dict[Any, list[dict[str, Any]]] = {}
         for r in runs:
             if r["controller"] == c.name:
-                groups.setdefault(r.get("dt"), []).append(r)
+                groups.setdefault(_group(campaign, r), []).append(r)
         size = campaign.chunk_size
         chunks = [g[k : k + size] for g in groups.values() for k in range(0, len(g), size)]
         for k, chunk in enumerate(chunks):
@@ -49,12 +49,20 @@ def chunks_of(campaign: Campaign) -> dict[str, list[dict[str, Any]]]:
     return out
 
 
-def _scenario(campaign: Campaign, run: dict[str, Any]) -> Scenario:
-    point = {key: run[key] for key in campaign.axes}
-    scenario = load(
-        next(c.scenario for c in campaign.controllers if c.name == run["controller"]),
-        campaign.scenario_overrides(run["controller"], point),
+def _group(campaign: Campaign, run: dict[str, Any]) -> tuple[Any, ...]:
+    """What the runs of one chunk must share: the period, the duration, and every value
+    that is not a number (a string or boolean axis), since loops are stepped together."""
+    return tuple(
+        run[key]
+        for key in campaign.axes
+        if key in ("dt", "duration")
+        or isinstance(run[key], bool)
+        or not isinstance(run[key], int | float)
     )
+
+
+def _scenario(base: Scenario, campaign: Campaign, run: dict[str, Any]) -> Scenario:
+    scenario = with_values(base, {key: run[key] for key in campaign.axes})
     if scenario.axis is None or scenario.proximity is not None or scenario.supervisor is not None:
         raise ScenarioError(
             f"{scenario.name}: campaigns run one-axis contact scenarios, unsupervised"
@@ -66,13 +74,13 @@ def _scenario(campaign: Campaign, run: dict[str, Any]) -> Scenario:
 
 def run_chunk(campaign: Campaign, runs: list[dict[str, Any]]) -> pd.DataFrame:
     """Simulate one chunk (one controller) and return a row of metrics per run."""
-    scenarios = [_scenario(campaign, r) for r in runs]
+    base = campaign.base(runs[0]["controller"])
+    scenarios = [_scenario(base, campaign, r) for r in runs]
     base = scenarios[0]
     if any(s.dt != base.dt or s.duration != base.duration for s in scenarios):
         raise ScenarioError(f"{base.name}: a chunk's runs must share dt and duration")
     entry = COMPENSATORS[base.controller_type]
-    params = stack_params([entry.params(**s.controller, **entry.fixed, dt=s.dt) for s in scenarios])
-    compensator = entry.compensator(params)
+    compensator = entry.compensator(stack_params([s.controller for s in scenarios]))
     sig = [signals(s) for s in scenarios]
     t = sig[0]["t"]
     x_r = np.stack([g["x_r"] for g in sig], axis=1)

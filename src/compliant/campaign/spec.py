@@ -24,15 +24,15 @@ the controller's ``set`` and the point's values applied, and validated as any sc
 from __future__ import annotations
 
 import math
-import tomllib
 from dataclasses import dataclass
-from importlib import resources
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from ..scenarios import ScenarioError, load
+from ..scenarios import Scenario, ScenarioError, load
+from ..scenarios.source import builtin_names, read
+
+CAMPAIGNS = "compliant.campaign"
 
 __all__ = ["Campaign", "Controller", "builtin_campaigns", "load_campaign"]
 
@@ -66,17 +66,17 @@ class Campaign:
                 out.append({"run": len(out), "controller": c.name, **point})
         return out
 
-    def scenario_overrides(self, controller: str, point: dict[str, Any]) -> list[str]:
-        """The ``--set`` list that makes one run's scenario from its controller's base."""
+    def base(self, controller: str) -> Scenario:
+        """The scenario of ``controller`` before a point's values: its base scenario with
+        its ``set`` overrides and the campaign's ``duration``."""
         c = next(c for c in self.controllers if c.name == controller)
         extra = [f"duration={self.duration!r}"] if self.duration is not None else []
-        return [*c.overrides, *extra, *(f"{key}={value!r}" for key, value in point.items())]
+        return load(c.scenario, [*c.overrides, *extra])
 
 
 def builtin_campaigns() -> list[str]:
     """The campaigns shipped with the package."""
-    root = resources.files("compliant.campaign") / "data"
-    return sorted(p.name[: -len(".toml")] for p in root.iterdir() if p.name.endswith(".toml"))
+    return builtin_names(CAMPAIGNS)
 
 
 def _axis_values(
@@ -108,19 +108,7 @@ def _axis_values(
 
 def load_campaign(name_or_path: str) -> Campaign:
     """A built-in campaign by name, or a campaign TOML file by path."""
-    if name_or_path in builtin_campaigns():
-        text = (resources.files("compliant.campaign") / "data" / f"{name_or_path}.toml").read_text()
-    elif Path(name_or_path).is_file():
-        text = Path(name_or_path).read_text()
-    else:
-        raise ScenarioError(
-            f"unknown campaign {name_or_path!r}: not a built-in "
-            f"({', '.join(builtin_campaigns())}) nor a file"
-        )
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise ScenarioError(f"{name_or_path}: invalid TOML: {exc}") from None
+    data = read(name_or_path, CAMPAIGNS, "campaign")
     allowed = {"name", "description", "duration", "chunk_size", "axes", "design", "controllers"}
     for key in data:
         if key not in allowed:
@@ -145,11 +133,13 @@ def load_campaign(name_or_path: str) -> Campaign:
         ]
     else:
         points = [{key: v[i].item() for key, v in values.items()} for i in range(samples)]
-    controllers = []
+    controllers: list[Controller] = []
     for i, table in enumerate(data.get("controllers", [])):
         if not isinstance(table, dict) or "name" not in table or "scenario" not in table:
             raise ScenarioError(f"controllers[{i}]: needs a name and a scenario")
         c = Controller(str(table["name"]), str(table["scenario"]), tuple(table.get("set", [])))
+        if any(other.name == c.name for other in controllers):
+            raise ScenarioError(f"controllers[{i}]: the name {c.name!r} is used twice")
         load(c.scenario, list(c.overrides))  # fail now, with the key, not in a worker
         controllers.append(c)
     if not controllers:

@@ -71,7 +71,7 @@ def _beta_lines(axis: ServoAxisParams, params: Any, result: Result, label: str) 
 
 
 def _one_axis_figures(out: Path, r61: Result, r62: Result, s61: Scenario, s62: Scenario) -> None:
-    k_p0 = s61.controller["k_p0"]
+    k_p0 = s61.controller.k_p0
     params = build_compensator(s62).params
     assert s62.axis is not None
     _figure(
@@ -178,10 +178,11 @@ def _render(out: Path, scenario: Scenario) -> str:
     from ..arm import Arm
     from ..arm.render import RenderUnavailableError, render_arm
 
+    assert scenario.arm is not None
     arm = Arm(scenario.arm, scenario.dt)
-    ref = scenario.reference
-    arm.start(np.array([ref.s0, scenario.surface.x_e, scenario.arm.z0]))
-    arm.place_surface(scenario.surface.x_e, ref.s0 + ref.s_travel / 2, scenario.arm.z0)
+    ref, z0 = scenario.reference, scenario.arm.z0
+    arm.start(np.array([ref.s0, scenario.surface.x_e, z0]))
+    arm.place_surface(scenario.surface.x_e, ref.s0 + ref.s_travel / 2, z0)
     try:
         write_atomic(out / "arm.png", functools.partial(render_arm, arm))
     except RenderUnavailableError as exc:
@@ -220,7 +221,7 @@ def reproduce(out: str | Path) -> dict[str, Any]:
     axis_fit, _ = identify_open_loop("paper-6.1")
     arm_fit, arm_axis = identify_open_loop("paper-6.1-arm")
     picture = _arm_figures(out, runs, arm_axis, s62)
-    k_p0 = s61.controller["k_p0"]
+    k_p0 = s61.controller.k_p0
     params = build_compensator(s62).params
     assert s62.axis is not None
     t_change = _change_time(runs["paper-6.2"])

@@ -1,7 +1,15 @@
 """Scenario files and their runner: the paper's studies are data."""
 
 from .runner import Case, build_compensator, run, run_cases, signals
-from .schema import Scenario, ScenarioError, builtin_names, load, parse_override
+from .schema import (
+    Scenario,
+    ScenarioError,
+    builtin_names,
+    load,
+    parse_override,
+    validate,
+    with_values,
+)
 
 __all__ = [
     "Case",
@@ -14,4 +22,6 @@ __all__ = [
     "run",
     "run_cases",
     "signals",
+    "validate",
+    "with_values",
 ]

@@ -12,7 +12,6 @@ from ..control.base import Compensator
 from ..control.registry import COMPENSATORS
 from ..control.shaping import CollisionAvoidance
 from ..control.stage import ControlStage
-from ..control.supervisor import SupervisorParams
 from ..models import (
     FaultInjector,
     ForceSensor,
@@ -25,7 +24,7 @@ from ..models import (
     WorldModelProbe,
 )
 from ..sim import Result, simulate
-from .schema import Scenario, build_dataclass, with_value
+from .schema import Scenario, with_values
 
 __all__ = ["Case", "build_compensator", "run", "run_cases", "signals"]
 
@@ -40,7 +39,7 @@ class Case:
 
 def build_compensator(scenario: Scenario) -> Compensator:
     """The scenario's compensator, at the scenario's control period."""
-    return COMPENSATORS[scenario.controller_type].build(**scenario.controller, dt=scenario.dt)
+    return COMPENSATORS[scenario.controller_type].compensator(scenario.controller)
 
 
 def signals(scenario: Scenario) -> dict[str, np.ndarray]:
@@ -89,10 +88,7 @@ def run(scenario: Scenario) -> Result:
         else:
             compensator = CollisionAvoidance(compensator, scenario.proximity.F_T)
             sig["F_r"] = np.full_like(sig["t"], scenario.proximity.F_T)
-    supervisor = None
-    if scenario.supervisor is not None:
-        supervisor = build_dataclass(SupervisorParams, scenario.supervisor, "supervisor")
-    stage = ControlStage(compensator, supervisor)
+    stage = ControlStage(compensator, scenario.supervisor)
     faults = FaultInjector(scenario.faults, scenario.dt) if scenario.faults.active else None
     if scenario.arm is not None:
         if faults is not None:
@@ -135,4 +131,4 @@ def run_cases(scenario: Scenario) -> list[Case]:
     if scenario.sweep is None:
         return [Case(None, run(scenario))]
     key, values = scenario.sweep
-    return [Case(value, run(with_value(scenario, key, value))) for value in values]
+    return [Case(value, run(with_values(scenario, {key: value}))) for value in values]

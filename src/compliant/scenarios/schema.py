@@ -1,22 +1,20 @@
-"""Scenario files (TOML): loading, ``--set`` overrides and validation into typed objects.
+"""Scenarios: their tables as typed objects, and the rules a scenario must keep.
 
-A scenario is data: the paper's studies are files in ``compliant/scenarios/data``. Every
-table maps onto a parameter dataclass; an unknown key, a wrong type or a value that the
-dataclass refuses raises :class:`ScenarioError` with a one-line message naming the key.
+A scenario is data: the paper's studies are files in ``compliant/scenarios/data``
+(:mod:`compliant.scenarios.source` finds and reads them). Every table becomes a
+validated dataclass that the scenario keeps (:mod:`compliant.scenarios.coerce`); an
+unknown key, a wrong type or a value that a dataclass refuses raises
+:class:`ScenarioError` with a one-line message naming the key.
 """
 
 from __future__ import annotations
 
 import copy
 import math
-import tomllib
-import types
-import typing
 from dataclasses import dataclass, fields
-from importlib import resources
-from pathlib import Path
 from typing import Any
 
+from ..arm.params import ArmParams
 from ..control.registry import COMPENSATORS
 from ..control.supervisor import SupervisorParams
 from ..models import (
@@ -28,6 +26,8 @@ from ..models import (
     SurfaceParams,
     VirtualSurfaceParams,
 )
+from .coerce import ScenarioError, build_dataclass, coerce
+from .source import builtin_names, parse_override, read, set_key
 
 __all__ = [
     "Proximity",
@@ -39,19 +39,16 @@ __all__ = [
     "builtin_names",
     "load",
     "parse_override",
+    "with_values",
 ]
-
-
-class ScenarioError(ValueError):
-    """A scenario file or override is wrong; the message names the key."""
 
 
 @dataclass(frozen=True, slots=True)
 class Reference:
-    """Reference position along the surface normal and tangent trajectory (SPEC §6).
+    """Reference position along the surface normal and tangent trajectory (Section 6).
 
-    The normal reference ``x_r`` is applied as a step at ``t = 0`` from rest at ``x0``
-    (default: on the surface). The tangent position follows
+    The normal reference ``x_r`` (in, or m) is applied as a step at ``t = 0`` from rest
+    at ``x0`` (default: on the surface). The tangent position (in, or m) follows
     ``s(t) = s0 + s_travel (1 - cos(pi t / s_duration)) / 2`` (the paper's
     ``x_r = x_i - 2.5 (1 - cos(pi t/5))`` is ``s_travel = -5``, ``s_duration = 5``).
     """
@@ -132,8 +129,8 @@ def _proximity(table: Any) -> Proximity:
     mode = table.get("mode")
     if mode not in ("follow", "avoid"):
         raise ScenarioError(f"proximity.mode: expected 'follow' or 'avoid', got {mode!r}")
-    distance = _coerce(table.get("distance_target", 350.0), float, "proximity.distance_target")
-    F_T = _coerce(table.get("F_T", 1.0), float, "proximity.F_T")
+    distance = coerce(table.get("distance_target", 350.0), float, "proximity.distance_target")
+    F_T = coerce(table.get("F_T", 1.0), float, "proximity.F_T")
     sensor = build_dataclass(ProximitySensorParams, table.get("sensor", {}), "proximity.sensor")
     if mode == "follow" and not sensor.d_near < distance < sensor.d_far:
         raise ScenarioError(
@@ -162,16 +159,16 @@ class Scenario:
     duration: float
     dt: float
     axis: ServoAxisParams | None
-    arm: Any  # compliant.arm.ArmParams for an arm scenario (MuJoCo), else None
+    arm: ArmParams | None
     surface: SurfaceParams
     sensor: ForceSensorParams
     reference: Reference
     controller_type: str
-    controller: dict[str, Any]
+    controller: Any  # the parameters of COMPENSATORS[controller_type], at dt
     setpoint: Setpoint | None
     target: Target | None
     proximity: Proximity | None
-    supervisor: dict[str, Any] | None  # SupervisorParams fields but dt
+    supervisor: SupervisorParams | None
     faults: FaultParams
     sweep: tuple[str, tuple[Any, ...]] | None
     data: dict[str, Any]
@@ -199,125 +196,6 @@ _SECTIONS = {
 }
 
 
-def builtin_names() -> list[str]:
-    """The names of the scenarios shipped with the package."""
-    root = resources.files("compliant.scenarios") / "data"
-    return sorted(p.name[: -len(".toml")] for p in root.iterdir() if p.name.endswith(".toml"))
-
-
-def _read(name_or_path: str) -> dict[str, Any]:
-    if name_or_path in builtin_names():
-        text = (
-            resources.files("compliant.scenarios") / "data" / f"{name_or_path}.toml"
-        ).read_text()
-        where = f"built-in scenario {name_or_path!r}"
-    else:
-        path = Path(name_or_path)
-        if not path.is_file():
-            known = ", ".join(builtin_names())
-            raise ScenarioError(
-                f"unknown scenario {name_or_path!r}: not a built-in ({known}) nor a file"
-            )
-        text, where = path.read_text(), str(path)
-    try:
-        return tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise ScenarioError(f"{where}: invalid TOML: {exc}") from None
-
-
-def parse_override(text: str) -> tuple[list[str], Any]:
-    """``"controller.k_i=0.2"`` -> ``(["controller", "k_i"], 0.2)``.
-
-    The value is read as a TOML value (numbers, booleans, arrays, quoted strings); a
-    value that is not valid TOML is taken as a bare string (``controller.type=pi``).
-
-    >>> parse_override("controller.Q=[20, 1]")
-    (['controller', 'Q'], [20, 1])
-    """
-    key, sep, value = text.partition("=")
-    path = key.strip().split(".")
-    if not sep or not all(part.strip() for part in path):
-        raise ScenarioError(f"malformed --set {text!r}: expected KEY=VALUE with a dotted KEY")
-    try:
-        parsed = tomllib.loads(f"v = {value.strip()}")["v"]
-    except tomllib.TOMLDecodeError:
-        parsed = value.strip()
-    return [part.strip() for part in path], parsed
-
-
-def _apply(data: dict[str, Any], path: list[str], value: Any) -> None:
-    table = data
-    for i, part in enumerate(path[:-1]):
-        table = table.setdefault(part, {})
-        if not isinstance(table, dict):
-            raise ScenarioError(f"--set {'.'.join(path)}: {'.'.join(path[: i + 1])} is not a table")
-    table[path[-1]] = value
-
-
-def _coerce(value: Any, hint: Any, key: str) -> Any:
-    """``value`` read from TOML as the dataclass type ``hint``, or :class:`ScenarioError`."""
-    origin = typing.get_origin(hint)
-    if origin in (typing.Union, types.UnionType):
-        options = [a for a in typing.get_args(hint) if a is not type(None)]
-        return _coerce(value, options[0], key)
-    if origin is typing.Literal:
-        if value not in typing.get_args(hint):
-            allowed = ", ".join(repr(a) for a in typing.get_args(hint))
-            raise ScenarioError(f"{key}: expected one of {allowed}, got {value!r}")
-        return value
-    if origin is tuple:
-        if not isinstance(value, list | tuple):
-            raise ScenarioError(f"{key}: expected an array, got {value!r}")
-        args = typing.get_args(hint)
-        if len(args) == 2 and args[1] is Ellipsis:
-            return tuple(_coerce(v, args[0], f"{key}[{i}]") for i, v in enumerate(value))
-        if len(value) != len(args):
-            raise ScenarioError(f"{key}: expected {len(args)} values, got {value!r}")
-        return tuple(
-            _coerce(v, a, f"{key}[{i}]") for i, (v, a) in enumerate(zip(value, args, strict=True))
-        )
-    if hint is bool:
-        if not isinstance(value, bool):
-            raise ScenarioError(f"{key}: expected true or false, got {value!r}")
-        return value
-    if hint is float:
-        if isinstance(value, bool) or not isinstance(value, int | float):
-            raise ScenarioError(f"{key}: expected a number, got {value!r}")
-        return float(value)
-    if hint is int:
-        if isinstance(value, bool) or not isinstance(value, int):
-            raise ScenarioError(f"{key}: expected an integer, got {value!r}")
-        return value
-    if hint is str:
-        if not isinstance(value, str):
-            raise ScenarioError(f"{key}: expected a string, got {value!r}")
-        return value
-    raise ScenarioError(f"{key}: unsupported field type {hint!r}")  # pragma: no cover
-
-
-def build_dataclass(
-    cls: type, table: Any, section: str, *, fixed: dict[str, Any] | None = None
-) -> Any:
-    """``cls(**table)`` with keys checked, values coerced and refusals named by key."""
-    if not isinstance(table, dict):
-        raise ScenarioError(f"{section}: expected a table, got {table!r}")
-    hints = typing.get_type_hints(cls)
-    names = [f.name for f in fields(cls)]
-    values = {}
-    for key, value in table.items():
-        if key not in names or key in (fixed or {}):
-            allowed = ", ".join(n for n in names if n not in (fixed or {}))
-            raise ScenarioError(f"{section}.{key}: unknown key (allowed: {allowed})")
-        values[key] = _coerce(value, hints[key], f"{section}.{key}")
-    values.update(fixed or {})
-    try:
-        return cls(**values)
-    except TypeError as exc:
-        raise ScenarioError(f"{section}: {exc}") from None
-    except ValueError as exc:
-        raise ScenarioError(f"{section}: {exc}") from None
-
-
 def _axis(table: Any) -> ServoAxisParams:
     if isinstance(table, dict) and {"a", "b"} & set(table):
         from_ab = {"a": float, "b": float, "K_m": float}
@@ -327,7 +205,7 @@ def _axis(table: Any) -> ServoAxisParams:
         missing = [k for k in from_ab if k not in table]
         if missing:
             raise ScenarioError(f"axis: missing {', '.join(missing)}")
-        args = {k: _coerce(v, float, f"axis.{k}") for k, v in table.items()}
+        args = {k: coerce(v, float, f"axis.{k}") for k, v in table.items()}
         try:
             return ServoAxisParams.from_ab(**args)
         except ValueError as exc:
@@ -335,14 +213,8 @@ def _axis(table: Any) -> ServoAxisParams:
     return build_dataclass(ServoAxisParams, table, "axis")
 
 
-def _arm(table: Any) -> Any:
-    """The [arm] table as ``ArmParams`` (imports MuJoCo: only arm scenarios reach here)."""
-    from ..arm import ArmParams
-
-    return build_dataclass(ArmParams, table, "arm")
-
-
-def _validate(data: dict[str, Any], where: str) -> Scenario:
+def validate(data: dict[str, Any], where: str) -> Scenario:
+    """The scenario of the merged TOML table ``data`` (``where``: its name, for messages)."""
     for key in data:
         if key not in _TOP_KEYS | _SECTIONS:
             allowed = ", ".join(sorted(_TOP_KEYS | _SECTIONS))
@@ -354,8 +226,8 @@ def _validate(data: dict[str, Any], where: str) -> Scenario:
             raise ScenarioError(f"{where}: missing {key!r}")
     if ("axis" in data) == ("arm" in data):
         raise ScenarioError(f"{where}: needs exactly one plant, an [axis] or an [arm]")
-    duration = _coerce(data["duration"], float, "duration")
-    dt = _coerce(data["dt"], float, "dt")
+    duration = coerce(data["duration"], float, "duration")
+    dt = coerce(data["dt"], float, "dt")
     if not (math.isfinite(dt) and dt > 0 and math.isfinite(duration) and duration >= dt):
         raise ScenarioError(f"need dt > 0 and duration >= dt, got dt={dt!r}, duration={duration!r}")
     controller = dict(data["controller"]) if isinstance(data["controller"], dict) else None
@@ -365,7 +237,9 @@ def _validate(data: dict[str, Any], where: str) -> Scenario:
     if kind not in COMPENSATORS:
         raise ScenarioError(f"controller.type: unknown {kind!r} (one of {', '.join(COMPENSATORS)})")
     entry = COMPENSATORS[kind]
-    build_dataclass(entry.params, {**controller, "dt": dt}, "controller", fixed=entry.fixed)
+    params = build_dataclass(
+        entry.params, controller, "controller", fixed={**entry.fixed, "dt": dt}
+    )
     mode = entry.compensator.mode
     setpoint = (
         build_dataclass(Setpoint, data["setpoint"], "setpoint") if "setpoint" in data else None
@@ -381,12 +255,22 @@ def _validate(data: dict[str, Any], where: str) -> Scenario:
         raise ScenarioError(
             f"controller.type {kind!r} is compliance control: it takes no [setpoint]"
         )
-    if mode == "compliance" and target is None and "F_m" not in entry.compensator.signal_names:
+    own_target = "F_m" in entry.compensator.signal_names
+    if mode == "compliance" and target is None and not own_target:
         raise ScenarioError(f"controller.type {kind!r} needs a [target] to judge the force against")
+    if target is not None and (own_target or mode == "admittance"):
+        judged = "its own target model (62)" if own_target else "its [setpoint]"
+        raise ScenarioError(f"target: controller.type {kind!r} is judged against {judged}")
     supervisor = None
     if "supervisor" in data:
-        supervisor = dict(data["supervisor"]) if isinstance(data["supervisor"], dict) else {}
-        build_dataclass(SupervisorParams, supervisor, "supervisor")
+        supervisor = build_dataclass(SupervisorParams, data["supervisor"], "supervisor")
+        for i, (name, _, _) in enumerate(supervisor.gain_bounds):
+            if name not in entry.compensator.gains:
+                adapted = ", ".join(entry.compensator.gains) or "none"
+                raise ScenarioError(
+                    f"supervisor.gain_bounds[{i}]: {name!r} is not an adapted gain of "
+                    f"{kind} (adapted: {adapted})"
+                )
     sweep = None
     if "sweep" in data:
         table = data["sweep"]
@@ -400,7 +284,7 @@ def _validate(data: dict[str, Any], where: str) -> Scenario:
         sweep = (key, tuple(values))
     for name in ("name", "description", "units"):
         if name in data:
-            _coerce(data[name], str, name)
+            coerce(data[name], str, name)
     return Scenario(
         name=data.get("name", where),
         description=data.get("description", ""),
@@ -408,12 +292,12 @@ def _validate(data: dict[str, Any], where: str) -> Scenario:
         duration=duration,
         dt=dt,
         axis=_axis(data["axis"]) if "axis" in data else None,
-        arm=_arm(data["arm"]) if "arm" in data else None,
+        arm=build_dataclass(ArmParams, data["arm"], "arm") if "arm" in data else None,
         surface=build_dataclass(SurfaceParams, data.get("environment", {}), "environment"),
         sensor=build_dataclass(ForceSensorParams, data.get("sensor", {}), "sensor"),
         reference=build_dataclass(Reference, data["reference"], "reference"),
         controller_type=kind,
-        controller=controller,
+        controller=params,
         setpoint=setpoint,
         target=target,
         proximity=proximity,
@@ -426,16 +310,18 @@ def _validate(data: dict[str, Any], where: str) -> Scenario:
 
 def load(name_or_path: str, overrides: list[str] | tuple[str, ...] = ()) -> Scenario:
     """A built-in scenario by name, or a TOML file by path, with ``KEY=VALUE`` overrides."""
-    data = _read(name_or_path)
+    data = read(name_or_path)
     for text in overrides:
         path, value = parse_override(text)
-        _apply(data, path, value)
-    return _validate(data, name_or_path)
+        set_key(data, path, value)
+    return validate(data, name_or_path)
 
 
-def with_value(scenario: Scenario, key: str, value: Any) -> Scenario:
-    """A copy of ``scenario`` with one dotted key set (and no sweep): one case of a sweep."""
+def with_values(scenario: Scenario, values: dict[str, Any]) -> Scenario:
+    """A copy of ``scenario`` with dotted keys set to values (numbers, strings, booleans,
+    arrays: data, not text) and no sweep: one case of a sweep, one run of a campaign."""
     data = copy.deepcopy(scenario.data)
     data.pop("sweep", None)
-    _apply(data, key.split("."), value)
-    return _validate(data, scenario.name)
+    for key, value in values.items():
+        set_key(data, key, value)
+    return validate(data, scenario.name)
