@@ -246,3 +246,18 @@ def test_contact_polynomials_are_linear_in_k_e(servo):
     for k_e in (1.0, 37.0, 1e4):
         np.testing.assert_allclose(np.polyadd(A, k_e * B), characteristic(servo, K, k_e))
     assert routh(np.polyadd(A, 10.0 * B)).stable and not routh(np.polyadd(A, 20.0 * B)).stable
+
+
+@pytest.mark.parametrize("name", sorted(COMPENSATORS))
+def test_every_law_declares_its_analysis_beside_itself(name, servo):
+    """Each law's parameters carry its constant-gain form and its conditions: the
+    analysis has no list of laws to keep up to date."""
+    entry = COMPENSATORS[name]
+    params = entry.params(dt=1e-3, **entry.example, **entry.fixed)
+    if name == "adaptive-pid-velocity":  # its gains absorb k_e: no constant-gain form
+        with pytest.raises(AnalysisError, match="no constant-gain analysis"):
+            linearise(params, servo, 100.0)
+        return
+    K = linearise(params, servo, 100.0)
+    assert K.mode == entry.compensator.mode and K.note
+    assert paper_conditions(params, servo, 100.0) == params.conditions(servo, 100.0)

@@ -18,21 +18,12 @@ what :mod:`compliant.control` implements (checked in ``tests/compliance_test.py`
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 import scipy.signal
 
-from ..control import (
-    AdaptivePIDParams,
-    AdaptivePIParams,
-    ImpedanceParams,
-    LagFeedforwardParams,
-    LagParams,
-    MRACParams,
-    PIDParams,
-    StabilityBetaParams,
-)
+from ..control.linear import AnalysisError, Linearisation
 from ..models import ServoAxisParams
 
 __all__ = [
@@ -41,113 +32,24 @@ __all__ = [
     "characteristic",
     "contact_polynomials",
     "linearise",
-    "matched_gains",
     "poles",
     "sampled_loop_matrix",
     "sampled_poles",
 ]
 
 
-class AnalysisError(ValueError):
-    """An analysis that does not apply, or bad numbers given to one."""
-
-
-@dataclass(frozen=True)
-class Linearisation:
-    """A compensator as a transfer function ``K(s) = num/den`` (highest power first)."""
-
-    num: np.ndarray
-    den: np.ndarray
-    mode: str  # "admittance" or "compliance"
-    note: str
-
-
-def matched_gains(axis: ServoAxisParams, params: MRACParams, k_e: float) -> tuple[float, float]:
-    """``(alpha*, beta*)`` that make the reduced model (58)-(61) equal the target (62).
-
-    ``alpha* = tau_m/k_m - (a k_s + b' k_d)/(b k_e)`` and ``beta* = k_s/k_m - b' k_s/(b k_e)``
-    (from (47) with the target's ``k_s``): what the MRAC adaptation converges to on ``k_e``.
-    """
-    bp, b, a = axis.b_prime(k_e), axis.b, axis.a
-    p = params
-    alpha = p.tau_m / p.k_m - (a * p.k_s + bp * p.k_d) / (b * k_e)
-    beta = p.k_s / p.k_m - bp * p.k_s / (b * k_e)
-    return float(alpha), float(beta)
-
-
-def _lead_lag(alpha: float, beta: float, k_d: float, k_s: float) -> tuple[np.ndarray, np.ndarray]:
-    return np.array([alpha, beta], dtype=float), np.array([k_d, k_s], dtype=float)
-
-
-def _pid(
-    k_p: float, k_i: float, k_d: float, omega_f: float, k_f: float = 0.0
-) -> tuple[np.ndarray, np.ndarray]:
-    """``k_p + k_i/s + k_d w s/(s + w) + k_f w/(s + w)`` as one fraction."""
-    if k_d == 0.0 and k_f == 0.0:
-        return (
-            (np.array([k_p, k_i]), np.array([1.0, 0.0]))
-            if k_i
-            else (np.array([k_p]), np.array([1.0]))
-        )
-    w = omega_f
-    num = np.polyadd(
-        np.polyadd(np.polymul([k_p], [1.0, w, 0.0]), [k_i, k_i * w]),
-        np.polyadd([k_d * w, 0.0, 0.0], [k_f * w, 0.0]),
-    )
-    return num, np.array([1.0, w, 0.0])
-
-
-def linearise(params: object, axis: ServoAxisParams, k_e: float) -> Linearisation:
+def linearise(params: Any, axis: ServoAxisParams, k_e: float) -> Linearisation:
     """The compensator of ``params`` as a constant-gain transfer function.
 
-    Adaptive compensators are frozen: the adaptive PI at ``k_p = k_p0`` (29); the
-    adaptive PID at its initial gains through its decomposition (19) (the reference model
-    is an exogenous signal and does not enter the loop); the stability-based ``beta`` as
-    the linearisation of (70) about ``F = F_m`` (``alpha + k_d F_m beta'(F_m)/k_s`` in place
-    of ``alpha``, ``beta(F_m) = beta0``); MRAC at ``alpha = alpha0`` and the ``beta`` matched
-    to the target on ``k_e`` (:func:`matched_gains`): its steady state in Section 6.2, where
-    ``beta`` settles at (47) and the slowly adapted ``alpha`` barely moves.
+    Each law says how (its parameters' ``linearise``): adaptive laws are frozen or
+    linearised about their settled state, and ``note`` says which. A law without a
+    constant-gain form (the velocity-form adaptive PID, whose gains absorb ``k_e``) is an
+    :class:`AnalysisError`.
     """
-    p = params
-    if isinstance(p, PIDParams):
-        return Linearisation(*_pid(p.k_p, p.k_i, p.k_d, p.omega_f), "admittance", "fixed gains")
-    if isinstance(p, AdaptivePIParams):
-        return Linearisation(
-            *_pid(p.k_p0, p.k_i, 0.0, 1.0), "admittance", "frozen at k_p = k_p0 (29)"
-        )
-    if isinstance(p, AdaptivePIDParams):
-        w_p, w_d = p.weights()
-        num, den = _pid(
-            p.alpha2 * w_p + p.k_p0,
-            p.alpha1 * w_p,
-            p.alpha2 * w_d + p.k_d0,
-            p.omega_f,
-            k_f=p.alpha1 * w_d,
-        )
-        return Linearisation(
-            num, den, "admittance", "frozen at the initial gains, decomposition (19)"
-        )
-    if isinstance(p, LagParams):
-        return Linearisation(np.array([1.0]), np.array([p.k_d, p.k_s]), "compliance", "lag (33)")
-    if isinstance(p, ImpedanceParams):
-        return Linearisation(
-            np.array([1.0]), np.array([p.m, p.d, p.k]), "compliance", "impedance (74)"
-        )
-    if isinstance(p, LagFeedforwardParams):
-        return Linearisation(
-            *_lead_lag(p.alpha, p.beta, p.k_d, p.k_s), "compliance", "fixed gains (35)"
-        )
-    if isinstance(p, StabilityBetaParams):
-        if p.k_s <= 0:
-            raise AnalysisError("stability-beta: the linearisation about F_m needs k_s > 0")
-        alpha = p.alpha + p.k_d * p.F_m * (p.gamma / p.tau) / p.k_s
-        note = f"linearised about F = F_m: alpha_eff = {alpha:.6g}, beta = beta0"
-        return Linearisation(*_lead_lag(alpha, p.beta0, p.k_d, p.k_s), "compliance", note)
-    if isinstance(p, MRACParams):
-        beta = matched_gains(axis, p, k_e)[1]
-        note = f"alpha = alpha0 = {p.alpha0:.6g}, beta matched on k_e = {k_e:g}: {beta:.6g}"
-        return Linearisation(*_lead_lag(p.alpha0, beta, p.k_d, p.k_s), "compliance", note)
-    raise AnalysisError(f"no constant-gain analysis for {type(params).__name__}")
+    form = getattr(params, "linearise", None)
+    if form is None:
+        raise AnalysisError(f"no constant-gain analysis for {type(params).__name__}")
+    return form(axis, k_e)
 
 
 def contact_polynomials(

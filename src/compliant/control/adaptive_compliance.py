@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Any, Literal
+from typing import TYPE_CHECKING, Any, Literal
 
 import numpy as np
 
@@ -21,6 +21,18 @@ from .._numeric import (
 )
 from .adaptive_pid import leaky_integral
 from .compliance import ForceFilterCompensator, lead_lag_output
+from .linear import (
+    AnalysisError,
+    Condition,
+    Linearisation,
+    beta_max,
+    lead_lag_conditions,
+    lead_lag_fraction,
+    make_condition,
+)
+
+if TYPE_CHECKING:
+    from ..models import ServoAxisParams
 
 __all__ = [
     "MRACParams",
@@ -93,6 +105,36 @@ class StabilityBetaParams:
         return as_number(
             self.beta0 + self.gamma * (1.0 + np.exp(np.asarray(self.F_m) / self.tau - 2.0))
         )
+
+    def linearise(self, axis: ServoAxisParams, k_e: float) -> Linearisation:
+        """(70) linearised about ``F = F_m``: ``alpha + k_d F_m beta'(F_m)/k_s`` in place of
+        ``alpha``, ``beta(F_m) = beta0``."""
+        if self.k_s <= 0:
+            raise AnalysisError("stability-beta: the linearisation about F_m needs k_s > 0")
+        alpha = self.alpha + self.k_d * self.F_m * (self.gamma / self.tau) / self.k_s
+        note = f"linearised about F = F_m: alpha_eff = {alpha:.6g}, beta = beta0"
+        return Linearisation(
+            *lead_lag_fraction(alpha, self.beta0, self.k_d, self.k_s), "compliance", note
+        )
+
+    def conditions(self, axis: ServoAxisParams, k_e: float) -> list[Condition]:
+        """(51) with the bound (54), (55) and (56)."""
+        b_m = float(self.beta_m())
+        return [
+            make_condition(
+                "(51)",
+                "beta + F dbeta/dF <= beta_m < beta_max",
+                beta_max(axis, k_e, self.k_d, self.k_s, self.alpha) - b_m,
+            ),
+            make_condition(
+                "(55)",
+                "beta_m < alpha (a + k_s/k_d)",
+                self.alpha * (axis.a + self.k_s / self.k_d) - b_m,
+            ),
+            make_condition(
+                "(56)", "beta_m/alpha < k_s/k_d", self.alpha * self.k_s / self.k_d - b_m
+            ),
+        ]
 
 
 @dataclass(slots=True)
@@ -176,6 +218,31 @@ class MRACParams:
             raise ValueError(
                 f"MRACParams.alpha_form must be 'by-parts' or 'integral', got {self.alpha_form!r}"
             )
+
+    def matched_gains(self, axis: ServoAxisParams, k_e: float) -> tuple[float, float]:
+        """``(alpha*, beta*)`` that make the reduced model (58)-(61) equal the target (62).
+
+        ``alpha* = tau_m/k_m - (a k_s + b' k_d)/(b k_e)``, ``beta* = k_s/k_m - b' k_s/(b k_e)``
+        (from (47) with the target's ``k_s``): what the adaptation converges to on ``k_e``.
+        """
+        bp, b, a = axis.b_prime(k_e), axis.b, axis.a
+        alpha = self.tau_m / self.k_m - (a * self.k_s + bp * self.k_d) / (b * k_e)
+        beta = self.k_s / self.k_m - bp * self.k_s / (b * k_e)
+        return float(alpha), float(beta)
+
+    def linearise(self, axis: ServoAxisParams, k_e: float) -> Linearisation:
+        """At ``alpha = alpha0`` and the ``beta`` matched to the target on ``k_e``: its steady
+        state in Section 6.2, where ``beta`` settles at (47) and ``alpha`` barely moves."""
+        beta = self.matched_gains(axis, k_e)[1]
+        note = f"alpha = alpha0 = {self.alpha0:.6g}, beta matched on k_e = {k_e:g}: {beta:.6g}"
+        return Linearisation(
+            *lead_lag_fraction(self.alpha0, beta, self.k_d, self.k_s), "compliance", note
+        )
+
+    def conditions(self, axis: ServoAxisParams, k_e: float) -> list[Condition]:
+        """The lag-plus-feedforward conditions at ``alpha0`` and the matched ``beta``."""
+        beta = self.matched_gains(axis, k_e)[1]
+        return lead_lag_conditions(axis, k_e, self.k_d, self.k_s, self.alpha0, beta)
 
 
 @dataclass(slots=True)

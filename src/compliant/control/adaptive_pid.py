@@ -6,13 +6,17 @@ Admittance mode (``e = F_r - F``, ``x_c = x_r + x_f``). SPEC section 2.1-2.2.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any, Literal
+from typing import TYPE_CHECKING, Any, Literal
 
 import numpy as np
 import scipy.linalg
 
 from .._numeric import check_params, lowpass_coefficients, require_finite, require_finite_derived
 from .base import Compensator
+from .linear import Condition, Linearisation, pid_fraction
+
+if TYPE_CHECKING:
+    from ..models import ServoAxisParams
 
 __all__ = [
     "AdaptivePID",
@@ -113,6 +117,25 @@ class AdaptivePIDParams:
         if self.w_p is not None and self.w_d is not None:
             return self.w_p, self.w_d
         return lyapunov_weights(self.zeta, self.omega, self.Q)
+
+    def linearise(self, axis: ServoAxisParams, k_e: float) -> Linearisation:
+        """Frozen at the initial gains through the decomposition (19); the reference model
+        is an exogenous signal and does not enter the loop."""
+        w_p, w_d = self.weights()
+        fraction = pid_fraction(
+            self.alpha2 * w_p + self.k_p0,
+            self.alpha1 * w_p,
+            self.alpha2 * w_d + self.k_d0,
+            self.omega_f,
+            k_f=self.alpha1 * w_d,
+        )
+        return Linearisation(
+            *fraction, "admittance", "frozen at the initial gains, decomposition (19)"
+        )
+
+    def conditions(self, axis: ServoAxisParams, k_e: float) -> list[Condition]:
+        """The paper states none for the adaptive PID (its argument is Lyapunov's, (81))."""
+        return []
 
 
 @dataclass(slots=True)

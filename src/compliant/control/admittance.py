@@ -7,12 +7,16 @@ Integrals use the trapezoidal rule at the period ``dt``, as the paper does.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from .._numeric import check_params, lowpass_coefficients, require_finite, require_finite_derived
 from .base import Compensator
+from .linear import Condition, Linearisation, condition_25, condition_26, pid_fraction
 
-__all__ = ["PID", "AdaptivePI", "AdaptivePIParams", "PIDParams"]
+if TYPE_CHECKING:
+    from ..models import ServoAxisParams
+
+__all__ = ["PID", "AdaptivePI", "AdaptivePIParams", "PIDParams", "condition_29"]
 
 
 @dataclass(frozen=True, slots=True)
@@ -31,6 +35,17 @@ class PIDParams:
 
     def __post_init__(self) -> None:
         check_params(self, positive=("dt", "omega_f"), nonnegative=("k_p", "k_i", "k_d"))
+
+    def linearise(self, axis: ServoAxisParams, k_e: float) -> Linearisation:
+        """The law itself (constant gains), derivative filter included."""
+        fraction = pid_fraction(self.k_p, self.k_i, self.k_d, self.omega_f)
+        return Linearisation(*fraction, "admittance", "fixed gains")
+
+    def conditions(self, axis: ServoAxisParams, k_e: float) -> list[Condition]:
+        """(25) and (26) for the PI (``k_d = 0``); none for the PID."""
+        if self.k_d != 0.0:
+            return []
+        return [condition_25(axis, k_e, self.k_p, self.k_i), condition_26(axis, self.k_p, self.k_i)]
 
 
 @dataclass(slots=True)
@@ -96,6 +111,24 @@ class AdaptivePIParams:
 
     def __post_init__(self) -> None:
         check_params(self, positive=("dt", "k_i"), nonnegative=("k_p0", "alpha"))
+
+    def linearise(self, axis: ServoAxisParams, k_e: float) -> Linearisation:
+        """Frozen at ``k_p = k_p0``, the gain of the settled loop, as (29) assumes."""
+        fraction = pid_fraction(self.k_p0, self.k_i, 0.0, 1.0)
+        return Linearisation(*fraction, "admittance", "frozen at k_p = k_p0 (29)")
+
+    def conditions(self, axis: ServoAxisParams, k_e: float) -> list[Condition]:
+        """(29) and (26) at ``k_p0``."""
+        return [
+            condition_29(axis, k_e, self.k_p0, self.k_i),
+            condition_26(axis, self.k_p0, self.k_i),
+        ]
+
+
+def condition_29(axis: ServoAxisParams, k_e: float, k_p0: float, k_i: float) -> Condition:
+    """(29), the adaptive PI for every gain history: ``0 < k_i < a (k_p0 + b'/(b k_e))``."""
+    c = condition_25(axis, k_e, k_p0, k_i)
+    return Condition("(29)", "0 < k_i < a (k_p0 + b'/(b k_e))", c.margin, c.holds)
 
 
 @dataclass(slots=True)

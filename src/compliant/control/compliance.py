@@ -7,7 +7,7 @@ Compliance mode: no force setpoint; ``x_c = x_r - x_f`` with ``x_f = K(s) F``
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -20,6 +20,10 @@ from .._numeric import (
     static_gain,
 )
 from .base import Compensator
+from .linear import Condition, Linearisation, lead_lag_conditions, lead_lag_fraction
+
+if TYPE_CHECKING:
+    from ..models import ServoAxisParams
 
 __all__ = [
     "Impedance",
@@ -87,6 +91,16 @@ class LagParams:
         if not np.all(np.asarray(self.k_d) + np.asarray(self.k_s) > 0):
             raise ValueError("LagParams.k_d and k_s must not both be 0")
 
+    def linearise(self, axis: ServoAxisParams, k_e: float) -> Linearisation:
+        """The law itself: ``1/(k_d s + k_s)``."""
+        return Linearisation(
+            np.array([1.0]), np.array([self.k_d, self.k_s]), "compliance", "lag (33)"
+        )
+
+    def conditions(self, axis: ServoAxisParams, k_e: float) -> list[Condition]:
+        """None stated: the lag's limit in ``k_e`` is what the root locus (Fig. 10) gives."""
+        return []
+
 
 class Lag(ForceFilterCompensator):
     """Conventional lag compliance compensator: ``k_d x_f' + k_s x_f = F`` (34).
@@ -131,6 +145,15 @@ class LagFeedforwardParams:
 
     def __post_init__(self) -> None:
         check_params(self, positive=("dt", "k_d"), nonnegative=("k_s",))
+
+    def linearise(self, axis: ServoAxisParams, k_e: float) -> Linearisation:
+        """The law itself, (35)."""
+        fraction = lead_lag_fraction(self.alpha, self.beta, self.k_d, self.k_s)
+        return Linearisation(*fraction, "compliance", "fixed gains (35)")
+
+    def conditions(self, axis: ServoAxisParams, k_e: float) -> list[Condition]:
+        """(40), the constant term of (38), (41) and (42)."""
+        return lead_lag_conditions(axis, k_e, self.k_d, self.k_s, self.alpha, self.beta)
 
     @classmethod
     def from_feedforward(
@@ -184,6 +207,15 @@ class ImpedanceParams:
 
     def __post_init__(self) -> None:
         check_params(self, positive=("dt", "m"), nonnegative=("d", "k"))
+
+    def linearise(self, axis: ServoAxisParams, k_e: float) -> Linearisation:
+        """The law itself: ``1/(m s^2 + d s + k)``."""
+        den = np.array([self.m, self.d, self.k])
+        return Linearisation(np.array([1.0]), den, "compliance", "impedance (74)")
+
+    def conditions(self, axis: ServoAxisParams, k_e: float) -> list[Condition]:
+        """None stated (its asymptotes at ±45° and ±135°, Fig. 10, bound ``k_e``)."""
+        return []
 
 
 @dataclass(slots=True)

@@ -13,7 +13,6 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from ..sim import Result
-from ..sim.result import GAIN_SIGNALS
 
 __all__ = [
     "plot_adaptive_pid",
@@ -120,7 +119,7 @@ def plot_gains(
 
 def plot_run(result: Result, path: str | Path, *, title: str) -> Path:
     """The figure ``compliant run`` writes: force against target, and any adapted gains."""
-    gains = [n for n in GAIN_SIGNALS if n in result.columns]
+    gains = result.gains
     fig, axes = plt.subplots(1 + len(gains), 1, figsize=(7.0, 3.2 + 1.8 * len(gains)), sharex=True)
     axes = np.atleast_1d(axes)
     axes[0].plot(result.t, result["F_target"], "--", color="tab:orange", label="target / setpoint")

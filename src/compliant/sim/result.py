@@ -8,10 +8,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["GAIN_SIGNALS", "Result"]
-
-#: Adapted gains, by the paper's symbols, summarised when a run records them.
-GAIN_SIGNALS = ("k_p", "k_d", "k_v", "g", "alpha", "beta")
+__all__ = ["Result"]
 
 
 class Result:
@@ -27,6 +24,11 @@ class Result:
     @property
     def t(self) -> np.ndarray:
         return self.columns["t"]
+
+    @property
+    def gains(self) -> list[str]:
+        """The adapted gains the run recorded (its law's, by the paper's symbols)."""
+        return [name for name in self.meta.get("adapted_gains", ()) if name in self.columns]
 
     def at(self, name: str, t: float) -> float:
         """The value of column ``name`` at the sample nearest to time ``t``."""
@@ -75,8 +77,7 @@ class Result:
                 "min": float(np.min(c[name])),
                 "max": float(np.max(c[name])),
             }
-            for name in GAIN_SIGNALS
-            if name in c
+            for name in self.gains
         }
         if gains:
             out["gains"] = gains
