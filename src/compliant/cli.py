@@ -16,7 +16,7 @@ from typing import Any
 
 import click
 
-from .scenarios import ScenarioError, builtin_names, load, run_cases
+from .scenarios import ScenarioError, builtin_names, load, run_cases, summarize
 from .sim import SimulationDivergedError
 
 __all__ = ["main"]
@@ -72,7 +72,7 @@ def list_scenarios() -> None:
 @_user_errors
 def run_command(scenario: str, out: Path, overrides: tuple[str, ...], plot: bool) -> None:
     """Run SCENARIO (a built-in name or a TOML file) and write its files to --out."""
-    from .report.figures import plot_run
+    from .report.figures import plot_proximity, plot_run
     from .report.outputs import prepare_out, write_atomic, write_cases, write_json
 
     loaded = load(scenario, overrides)
@@ -80,15 +80,7 @@ def run_command(scenario: str, out: Path, overrides: tuple[str, ...], plot: bool
     cases = run_cases(loaded)
     key = loaded.sweep[0] if loaded.sweep else None
     write_cases(folder, cases, key)
-    if key is None:
-        summary: dict[str, Any] = cases[0].result.summary()
-    else:
-        summary = {
-            "scenario": loaded.name,
-            "sweep": key,
-            "cases": [{key: c.value, **c.result.summary()} for c in cases],
-        }
-    write_json(folder / "summary.json", summary)
+    write_json(folder / "summary.json", summarize(loaded, cases))
     if plot:
         for case in cases:
             suffix = "" if key is None else f"-{key.split('.')[-1]}={case.value:g}"
@@ -96,9 +88,9 @@ def run_command(scenario: str, out: Path, overrides: tuple[str, ...], plot: bool
             draw = functools.partial(plot_run, case.result, title=title)
             write_atomic(folder / f"figure{suffix}.png", draw)
             if loaded.proximity is not None:
-                _write_proximity_figure(
-                    folder / f"proximity{suffix}.png", case.result, loaded, title
-                )
+                margin = loaded.proximity.object.margin
+                draw = functools.partial(plot_proximity, case.result, title=title, margin=margin)
+                write_atomic(folder / f"proximity{suffix}.png", draw)
     click.echo(f"wrote {folder}/timeseries.csv and summary.json")
 
 
@@ -116,7 +108,7 @@ def campaign_command(campaign: str, out: Path, workers: int | None, scheduler: s
     """Run CAMPAIGN (built-in or file): results.parquet, figures and a summary in --out."""
     from rich.progress import Progress
 
-    from .campaign import STABILITY_CRITERION, chunks_of, load_campaign, run_campaign
+    from .campaign import chunks_of, load_campaign, run_campaign, summarize
     from .campaign.figures import plot_metrics, plot_stability_map
     from .report.outputs import prepare_out, write_atomic, write_json
 
@@ -148,41 +140,8 @@ def campaign_command(campaign: str, out: Path, workers: int | None, scheduler: s
         folder / "stability.png",
         functools.partial(plot_stability_map, results, axis, title=spec.name),
     )
-    per_controller: dict[str, Any] = {}
-    summary = {
-        "campaign": spec.name,
-        "runs": len(results),
-        "stability_criterion": STABILITY_CRITERION,
-        "controllers": per_controller,
-    }
-    for controller, group in results.groupby("controller", sort=False):
-        g = group.sort_values(axis)
-        unstable = g[~g["stable"]]
-        first = float(unstable[axis].min()) if len(unstable) else None
-        per_controller[str(controller)] = {
-            "stable_runs": int(g["stable"].sum()),
-            "runs": len(g),
-            f"first_unstable_{axis}": first,
-        }
-    write_json(folder / "summary.json", summary)
+    write_json(folder / "summary.json", summarize(spec, results))
     click.echo(f"wrote {folder}/results.parquet ({len(results)} runs), metrics.png, stability.png")
-
-
-def _write_proximity_figure(path: Path, result: Any, scenario: Any, title: str) -> None:
-    """Path against the surface, distance or clearance, and the virtual force."""
-    from .models import MM_PER_IN
-    from .report.figures import plot_proximity
-    from .report.outputs import write_atomic
-
-    if scenario.proximity.mode == "follow":
-        surface, fictitious = result["x"] + result["distance"] / MM_PER_IN, None
-    else:
-        surface = result["x"] + result["clearance"]
-        fictitious = surface - scenario.proximity.object.margin
-    draw = functools.partial(
-        plot_proximity, result, title=title, surface=surface, fictitious=fictitious
-    )
-    write_atomic(path, draw)
 
 
 @cli.command("reproduce")
@@ -257,50 +216,28 @@ def analyze_command(
     plot_dir: Path | None,
 ) -> None:
     """Stability of SCENARIO's compensator: limits in k_e, poles, the paper's conditions."""
-    from .analysis import linearise, root_locus_map, stability_summary
-    from .models import Surface
-    from .scenarios import build_compensator
+    from .analysis import linearise, stability_summary
+    from .scenarios import analysis_subject
 
     loaded = load(scenario, overrides)
-    if loaded.axis is None:
-        raise ValueError(
-            f"{loaded.name}: analyze needs a one-axis scenario (an [axis]); for the "
-            "arm, identify its normal axis from a step first (compliant identify)"
-        )
-    params = build_compensator(loaded).params
-    k_e = float(Surface(loaded.surface).stiffness(0.0, loaded.reference.s0))
+    params, axis, k_e = analysis_subject(loaded)
     T = loaded.dt if period is None else period
     summary = {
         "scenario": loaded.name,
-        **stability_summary(params, loaded.axis, k_e, period=T, delay=delay, rigid=rigid),
+        **stability_summary(params, axis, k_e, period=T, delay=delay, rigid=rigid),
     }
     if as_json:
         click.echo(json.dumps(summary, indent=2))
     else:
         _print_summary(summary)
     if plot_dir is not None:
-        import numpy as np
+        from .report.figures import write_analysis_figures
+        from .report.outputs import prepare_out
 
-        from .analysis import k_e_max_sampled
-        from .report.figures import plot_root_locus, plot_sampled_limit
-        from .report.outputs import prepare_out, write_atomic
-
-        folder = prepare_out(plot_dir)
-        K = linearise(params, loaded.axis, k_e)
-        locus = root_locus_map(loaded.axis, K, rigid=rigid)
-        servo = "b' = b" if rigid else "b' = b + k_e/J_m"
-        title = f"{loaded.name}: root locus over k_e ({K.note}; {servo})"
-        write_atomic(folder / "rlocus.png", functools.partial(plot_root_locus, locus, title=title))
-        periods = np.geomspace(1e-4, 1e-1, 25)
-        limits = [k_e_max_sampled(loaded.axis, K, float(p), delay, rigid=rigid) for p in periods]
-        draw = functools.partial(
-            plot_sampled_limit,
-            periods,
-            limits,
-            summary["k_e_max_continuous"],
-            title=f"{loaded.name}: stiffness limit of the sampled loop",
+        K = linearise(params, axis, k_e)
+        write_analysis_figures(
+            prepare_out(plot_dir), loaded.name, axis, K, delay=delay, rigid=rigid
         )
-        write_atomic(folder / "sampled-limit.png", draw)
 
 
 def _print_summary(summary: dict[str, Any]) -> None:
@@ -391,19 +328,10 @@ def identify_command(
     as_json: bool,
 ) -> None:
     """Estimate the servo from an open-loop force step (CSV) and suggest gains."""
-    from .analysis import (
-        AnalysisError,
-        design_adaptive_pi,
-        design_beta,
-        identify_step,
-        k_e_max_continuous,
-        k_e_max_sampled,
-        linearise,
-    )
-    from .control import AdaptivePIParams
-    from .models import ServoAxisParams
+    from .analysis import AnalysisError, design_from_step, identify_step
+    from .sim import Result
 
-    data = _read_columns(csv_path)
+    data = Result.read_csv(csv_path).columns
     name = column or ("F_meas" if "F_meas" in data else "F")
     for needed in ("t", name):
         if needed not in data:
@@ -415,23 +343,7 @@ def identify_command(
             )
         x_r = float(data["x_r"][0] - data["x"][0])
     fit = identify_step(data["t"], data[name], x_r, k_e=k_e)
-    k_range = k_range or (0.25 * fit.forward_gain, 4.0 * fit.forward_gain)
-    design = design_adaptive_pi(fit, k_range)
-    exact = fit.K_m is not None and fit.b is not None and fit.K_m != float("inf")
-    axis = ServoAxisParams.from_ab(
-        fit.a, fit.b if exact and fit.b else fit.b_prime, fit.K_m if exact and fit.K_m else 1.0
-    )
-    params = AdaptivePIParams(dt=period, k_p0=design.k_p0, k_i=design.k_i, alpha=design.alpha)
-    K = linearise(params, axis, k_range[1])
-    report: dict[str, Any] = {
-        "fit": fit.as_dict(),
-        "servo_model": "exact" if exact else "rigid (b' = b): give --k-e to separate K_m",
-        "adaptive_pi": design.as_dict(),
-        "predicted_k_e_max_continuous": k_e_max_continuous(axis, K, rigid=not exact),
-        "predicted_k_e_max_sampled": k_e_max_sampled(axis, K, period, rigid=not exact),
-    }
-    if k_m is not None:
-        report["compliance"] = {"k_m": k_m, "k_s": 1.0, "beta": design_beta(fit, k_m)}
+    report = design_from_step(fit, k_range, k_m=k_m, period=period)
     if as_json:
         click.echo(json.dumps(report, indent=2))
         return
@@ -439,12 +351,14 @@ def identify_command(
         f"a = {fit.a:.5g}, b' = {fit.b_prime:.5g}, forward gain b k_e/b' = "
         f"{fit.forward_gain:.5g} (step {fit.x_r:g}, RMS residual {fit.rms_residual:.3g})"
     )
-    if exact:
+    design = report["adaptive_pi"]
+    if report["servo_model"] == "exact":
         click.echo(f"with k_e = {k_e:g}: b = {fit.b:.5g}, K_m = {fit.K_m:.5g}")
+    low, high = design["k_e_range"]
     click.echo(
-        f"adaptive PI for k_e in [{k_range[0]:g}, {k_range[1]:g}]: k_p0 = {design.k_p0:.4g}, "
-        f"k_i = {design.k_i:.4g}, alpha = {design.alpha:.4g} "
-        f"({design.margin:.0%} margin against (29) at k_max)"
+        f"adaptive PI for k_e in [{low:g}, {high:g}]: k_p0 = {design['k_p0']:.4g}, "
+        f"k_i = {design['k_i']:.4g}, alpha = {design['alpha']:.4g} "
+        f"({design['margin']:.0%} margin against (29) at k_max)"
     )
     for key in ("predicted_k_e_max_continuous", "predicted_k_e_max_sampled"):
         value = report[key]
@@ -453,25 +367,6 @@ def identify_command(
         )
     if k_m is not None:
         click.echo(f"compliance: beta = {report['compliance']['beta']:.5g} for k_m = {k_m:g} (47)")
-
-
-def _read_columns(path: Path) -> dict[str, Any]:
-    import csv
-
-    import numpy as np
-
-    with open(path, newline="") as f:
-        rows = list(csv.reader(f))
-    if len(rows) < 2:
-        raise ValueError(f"{path}: expected a header row and data rows")
-    header, body = rows[0], rows[1:]
-    try:
-        values = np.array(body, dtype=float)
-    except ValueError:
-        raise ValueError(f"{path}: data rows must be numbers") from None
-    if values.ndim != 2 or values.shape[1] != len(header):
-        raise ValueError(f"{path}: every row must have {len(header)} values")
-    return {name: values[:, i] for i, name in enumerate(header)}
 
 
 def main() -> None:

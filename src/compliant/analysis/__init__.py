@@ -5,7 +5,14 @@ here runs a simulation (the tests cross-check against simulation).
 """
 
 from .conditions import Condition, beta_max, paper_conditions
-from .identify import PIDesign, StepFit, design_adaptive_pi, design_beta, identify_step
+from .identify import (
+    PIDesign,
+    StepFit,
+    design_adaptive_pi,
+    design_beta,
+    design_from_step,
+    identify_step,
+)
 from .limits import (
     K_E_RANGE,
     k_e_max,
@@ -43,6 +50,7 @@ __all__ = [
     "contact_polynomials",
     "design_adaptive_pi",
     "design_beta",
+    "design_from_step",
     "identify_step",
     "k_e_max",
     "k_e_max_continuous",

@@ -29,7 +29,14 @@ import scipy.signal
 
 from .loop import AnalysisError
 
-__all__ = ["PIDesign", "StepFit", "design_adaptive_pi", "design_beta", "identify_step"]
+__all__ = [
+    "PIDesign",
+    "StepFit",
+    "design_adaptive_pi",
+    "design_beta",
+    "design_from_step",
+    "identify_step",
+]
 
 
 @dataclass(frozen=True)
@@ -154,3 +161,39 @@ def design_beta(fit: StepFit, k_m: float, k_s: float = 1.0) -> float:
     if not (math.isfinite(k_m) and k_m > 0):
         raise AnalysisError(f"design: k_m must be finite and > 0, got {k_m!r}")
     return k_s * (1.0 / k_m - 1.0 / fit.forward_gain)
+
+
+def design_from_step(
+    fit: StepFit,
+    k_e_range: tuple[float, float] | None = None,
+    *,
+    k_m: float | None = None,
+    period: float = 0.001,
+) -> dict[str, Any]:
+    """What ``compliant identify`` reports: the fit, the adaptive PI designed for
+    ``k_e_range`` (default 0.25 to 4 times the forward gain) with its predicted stiffness
+    limits (continuous and sampled at ``period`` s), and the ``beta`` of (47) for ``k_m``.
+    """
+    from ..control import AdaptivePIParams
+    from ..models import ServoAxisParams
+    from .limits import k_e_max_continuous, k_e_max_sampled
+
+    k_e_range = k_e_range or (0.25 * fit.forward_gain, 4.0 * fit.forward_gain)
+    design = design_adaptive_pi(fit, k_e_range)
+    exact = fit.K_m is not None and fit.b is not None and math.isfinite(fit.K_m)
+    if exact and fit.b is not None and fit.K_m is not None:
+        axis = ServoAxisParams.from_ab(fit.a, fit.b, fit.K_m)
+    else:
+        axis = ServoAxisParams.from_ab(fit.a, fit.b_prime, 1.0)
+    params = AdaptivePIParams(dt=period, k_p0=design.k_p0, k_i=design.k_i, alpha=design.alpha)
+    K = params.linearise(axis, k_e_range[1])
+    report: dict[str, Any] = {
+        "fit": fit.as_dict(),
+        "servo_model": "exact" if exact else "rigid (b' = b): give --k-e to separate K_m",
+        "adaptive_pi": design.as_dict(),
+        "predicted_k_e_max_continuous": k_e_max_continuous(axis, K, rigid=not exact),
+        "predicted_k_e_max_sampled": k_e_max_sampled(axis, K, period, rigid=not exact),
+    }
+    if k_m is not None:
+        report["compliance"] = {"k_m": k_m, "k_s": 1.0, "beta": design_beta(fit, k_m)}
+    return report

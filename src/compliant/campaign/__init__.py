@@ -3,6 +3,7 @@
 from .metrics import STABILITY_CRITERION, metrics
 from .runner import chunks_of, run_campaign, run_chunk
 from .spec import Campaign, Controller, builtin_campaigns, load_campaign
+from .summary import summarize
 
 __all__ = [
     "STABILITY_CRITERION",
@@ -14,4 +15,5 @@ __all__ = [
     "metrics",
     "run_campaign",
     "run_chunk",
+    "summarize",
 ]

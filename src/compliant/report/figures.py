@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -12,6 +13,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
+from ..models import MM_PER_IN
 from ..sim import Result
 
 __all__ = [
@@ -25,6 +27,7 @@ __all__ = [
     "plot_torques",
     "plot_tracking",
     "stiffness_changes",
+    "write_analysis_figures",
 ]
 
 _LABELS = {
@@ -275,20 +278,19 @@ def plot_torques(result: Result, limits: Sequence[float], path: str | Path, *, t
     return _save(fig, path)
 
 
-def plot_proximity(
-    result: Result,
-    path: str | Path,
-    *,
-    title: str,
-    surface: np.ndarray,
-    fictitious: np.ndarray | None = None,
-) -> Path:
+def plot_proximity(result: Result, path: str | Path, *, title: str, margin: float = 0.0) -> Path:
     """Proximity control: the path against the surface, distance or clearance, ``F_v``.
 
-    ``surface``: the sensed surface's (follow) or the object's real surface's (avoid)
-    position along the normal at each sample; ``fictitious``: the fictitious surface's.
+    The sensed surface (follow: ``x`` plus the distance) or the object's real surface
+    (avoid: ``x`` plus the clearance) along the normal at each sample, and for avoidance
+    the fictitious surface ``margin`` (in) before it.
     """
     follow = "distance" in result.columns
+    if follow:
+        surface, fictitious = result["x"] + result["distance"] / MM_PER_IN, None
+    else:
+        surface = result["x"] + result["clearance"]
+        fictitious = surface - margin
     fig, axes = plt.subplots(3, 1, figsize=(7.0, 7.4), sharex=not follow)
     ax_path, ax_gap, ax_force = axes
     if follow:
@@ -335,3 +337,28 @@ def plot_proximity(
         ax.legend(fontsize=8, loc="best")
     ax_force.set_xlabel("time (s)")
     return _save(fig, path)
+
+
+def write_analysis_figures(
+    folder: Path, name: str, axis: Any, K: Any, *, delay: int = 0, rigid: bool = False
+) -> None:
+    """``rlocus.png`` (the root locus over ``k_e``) and ``sampled-limit.png`` (the sampled
+    loop's stiffness limit against the period, ``delay`` samples late) in ``folder``."""
+    from ..analysis import k_e_max_continuous, k_e_max_sampled, root_locus_map
+    from .outputs import write_atomic
+
+    locus = root_locus_map(axis, K, rigid=rigid)
+    servo = "b' = b" if rigid else "b' = b + k_e/J_m"
+    title = f"{name}: root locus over k_e ({K.note}; {servo})"
+    write_atomic(folder / "rlocus.png", functools.partial(plot_root_locus, locus, title=title))
+    periods = np.geomspace(1e-4, 1e-1, 25)
+    limits = [k_e_max_sampled(axis, K, float(p), delay, rigid=rigid) for p in periods]
+    continuous = k_e_max_continuous(axis, K, rigid=rigid)
+    draw = functools.partial(
+        plot_sampled_limit,
+        periods,
+        limits,
+        continuous,
+        title=f"{name}: stiffness limit of the sampled loop",
+    )
+    write_atomic(folder / "sampled-limit.png", draw)

@@ -1,6 +1,14 @@
 """Scenario files and their runner: the paper's studies are data."""
 
-from .runner import Case, build_compensator, run, run_cases, signals
+from .runner import (
+    Case,
+    analysis_subject,
+    build_compensator,
+    run,
+    run_cases,
+    signals,
+    summarize,
+)
 from .schema import (
     Scenario,
     ScenarioError,
@@ -15,6 +23,7 @@ __all__ = [
     "Case",
     "Scenario",
     "ScenarioError",
+    "analysis_subject",
     "build_compensator",
     "builtin_names",
     "load",
@@ -22,6 +31,7 @@ __all__ = [
     "run",
     "run_cases",
     "signals",
+    "summarize",
     "validate",
     "with_values",
 ]

@@ -19,14 +19,23 @@ from ..models import (
     ProfileProbe,
     ProximitySensor,
     ServoAxis,
+    ServoAxisParams,
     Surface,
     VirtualSurface,
     WorldModelProbe,
 )
 from ..sim import Result, simulate
-from .schema import Scenario, with_values
+from .schema import Scenario, ScenarioError, with_values
 
-__all__ = ["Case", "build_compensator", "run", "run_cases", "signals"]
+__all__ = [
+    "Case",
+    "analysis_subject",
+    "build_compensator",
+    "run",
+    "run_cases",
+    "signals",
+    "summarize",
+]
 
 
 @dataclass(frozen=True)
@@ -40,6 +49,22 @@ class Case:
 def build_compensator(scenario: Scenario) -> Compensator:
     """The scenario's compensator, at the scenario's control period."""
     return COMPENSATORS[scenario.controller_type].compensator(scenario.controller)
+
+
+def analysis_subject(scenario: Scenario) -> tuple[Any, ServoAxisParams, float]:
+    """``(params, axis, k_e)``: the compensator's parameters, the one-axis servo and the
+    surface's stiffness at the start, for the constant-gain analysis of the scenario."""
+    if scenario.axis is None:
+        raise ScenarioError(
+            f"{scenario.name}: analyze needs a one-axis scenario (an [axis]); for the "
+            "arm, identify its normal axis from a step first (compliant identify)"
+        )
+    if scenario.proximity is not None:
+        raise ScenarioError(
+            f"{scenario.name}: a proximity scenario has no contact surface to analyse"
+        )
+    k_e = float(Surface(scenario.surface).stiffness(0.0, scenario.reference.s0))
+    return scenario.controller, scenario.axis, k_e
 
 
 def signals(scenario: Scenario) -> dict[str, np.ndarray]:
@@ -132,3 +157,15 @@ def run_cases(scenario: Scenario) -> list[Case]:
         return [Case(None, run(scenario))]
     key, values = scenario.sweep
     return [Case(value, run(with_values(scenario, {key: value}))) for value in values]
+
+
+def summarize(scenario: Scenario, cases: list[Case]) -> dict[str, Any]:
+    """``summary.json`` of ``compliant run``: the run's, or one per case of a sweep."""
+    if scenario.sweep is None:
+        return cases[0].result.summary()
+    key = scenario.sweep[0]
+    return {
+        "scenario": scenario.name,
+        "sweep": key,
+        "cases": [{key: c.value, **c.result.summary()} for c in cases],
+    }

@@ -50,6 +50,23 @@ class Result:
             data = np.column_stack([self.columns[n] for n in names])
             writer.writerows([*prefix, *map(repr, row)] for row in data.tolist())
 
+    @classmethod
+    def read_csv(cls, path: str | Path) -> Result:
+        """The columns of a CSV that :meth:`to_csv` wrote (or any numeric CSV with a
+        header row); ``ValueError`` naming the file if it is not one."""
+        with open(path, newline="") as f:
+            rows = list(csv.reader(f))
+        if len(rows) < 2:
+            raise ValueError(f"{path}: expected a header row and data rows")
+        header, body = rows[0], rows[1:]
+        try:
+            values = np.array(body, dtype=float)
+        except ValueError:
+            raise ValueError(f"{path}: data rows must be numbers") from None
+        if values.ndim != 2 or values.shape[1] != len(header):
+            raise ValueError(f"{path}: every row must have {len(header)} values")
+        return cls({name: values[:, i] for i, name in enumerate(header)}, {"source": str(path)})
+
     def summary(self) -> dict[str, Any]:
         """Figures of the run: final and peak force, errors, adapted gains."""
         c, t = self.columns, self.t
