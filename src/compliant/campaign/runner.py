@@ -9,8 +9,6 @@ the chunks that are missing. ``DIR/results.parquet`` is then all chunks in run o
 
 from __future__ import annotations
 
-import os
-import tempfile
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -21,6 +19,7 @@ import pandas as pd
 from ..control.adaptive_compliance import TargetModel
 from ..control.registry import COMPENSATORS
 from ..models import ForceSensor, ServoAxis, Surface
+from ..report.outputs import write_atomic
 from ..scenarios import Scenario, ScenarioError, signals, with_values
 from ..sim.batch import simulate_batch, stack_params
 from .metrics import metrics
@@ -127,15 +126,8 @@ def run_chunk(campaign: Campaign, runs: list[dict[str, Any]]) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
-def _write_atomic(frame: pd.DataFrame, path: Path) -> None:
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    os.close(fd)
-    try:
-        frame.to_parquet(tmp, index=False)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+def _write_parquet(frame: pd.DataFrame, path: Path) -> None:
+    write_atomic(path, lambda tmp: frame.to_parquet(tmp, index=False), suffix=".tmp")
 
 
 def run_campaign(
@@ -159,7 +151,7 @@ def run_campaign(
     }
 
     def done(cid: str, frame: pd.DataFrame) -> None:
-        _write_atomic(frame, folder / f"{cid}.parquet")
+        _write_parquet(frame, folder / f"{cid}.parquet")
         if on_chunk is not None:
             on_chunk(cid)
 
@@ -187,5 +179,5 @@ def run_campaign(
             done(cid, run_chunk(campaign, runs))
     frames = [pd.read_parquet(folder / f"{cid}.parquet") for cid in sorted(chunks_of(campaign))]
     results = pd.concat(frames, ignore_index=True).sort_values("run", ignore_index=True)
-    _write_atomic(results, out / "results.parquet")
+    _write_parquet(results, out / "results.parquet")
     return results

@@ -139,7 +139,7 @@ class StabilityBetaParams:
 
 @dataclass(slots=True)
 class StabilityBetaState:
-    k: int = 0
+    steps: int = 0  # samples taken since reset
     F: Any = 0.0
     F_hat: Any = 0.0
     beta: Any = 0.0
@@ -169,7 +169,7 @@ class StabilityBeta(ForceFilterCompensator):
         require_finite(F, "force F")
         s, p = self.state, self.params
         F_hat = self._filter(F)
-        s.k += 1
+        s.steps += 1
         u = (p.F_m - F) / p.tau
         s.beta = p.beta0 + p.gamma * (1.0 - (math.exp(u) if u.__class__ is float else np.exp(u)))
         s.x_f = lead_lag_output(p.alpha, s.beta, p.k_d, p.k_s, F, F_hat)
@@ -247,7 +247,7 @@ class MRACParams:
 
 @dataclass(slots=True)
 class MRACState:
-    k: int = 0
+    steps: int = 0  # samples taken since reset
     F: Any = 0.0  # last force sample
     F_hat: Any = 0.0  # F / (k_d s + k_s)
     x_r: Any = 0.0  # last reference
@@ -304,7 +304,7 @@ class MRACompliance(ForceFilterCompensator):
         require_finite(F, "force F")
         require_finite(x_r, "reference x_r")
         s, p = self.state, self.params
-        started = s.k > 0
+        started = s.steps > 0
         h = self._h if started else 0.0
         F_prev, F_m_prev = s.F, s.F_m
         if started:
@@ -329,7 +329,7 @@ class MRACompliance(ForceFilterCompensator):
             s.eFdot = eFdot
         F_hat = self._filter(F)
         s.e, s.eF = e, eF
-        s.k += 1
+        s.steps += 1
         base_alpha = p.alpha0 + p.gamma1 * s.int_eFdot + p.gamma2 * e * s.F_dot
         base_beta = p.beta0 + p.lambda1 * s.int_eF + p.lambda2 * eF
         s.alpha, s.int_alpha = leaky_integral(base_alpha, p.sigma1, h, s.int_alpha, s.alpha)

@@ -140,7 +140,7 @@ class AdaptivePIDParams:
 
 @dataclass(slots=True)
 class AdaptivePIDState:
-    k: int = 0
+    steps: int = 0  # samples taken since reset
     e: Any = 0.0  # force error
     e_f: Any = 0.0  # low-passed error (its derivative is e_dot)
     e_dot: Any = 0.0
@@ -202,7 +202,7 @@ class AdaptivePID(Compensator):
         e = F_r - F
         require_finite(e, "force error F_r - F")
         s, p = self.state, self.params
-        if s.k:
+        if s.steps:
             h = self._h
             s.e_f = self._c * s.e_f + self._gf * (e + s.e)
             p00, p01, p10, p11 = self._Phi
@@ -218,7 +218,7 @@ class AdaptivePID(Compensator):
         s.int_qe += h * (qe + s.qe)
         s.int_qd += h * (qd + s.qd)
         s.e, s.q, s.qe, s.qd = e, q, qe, qd
-        s.k += 1
+        s.steps += 1
         s.g = p.g0 + p.alpha1 * s.int_q + p.alpha2 * q
         s.k_p = p.k_p0 + p.beta1 * s.int_qe + p.beta2 * qe
         s.k_d = p.k_d0 + p.gamma1 * s.int_qd + p.gamma2 * qd
@@ -270,7 +270,7 @@ class AdaptivePIDVelocityParams:
 
 @dataclass(slots=True)
 class AdaptivePIDVelocityState:
-    k: int = 0
+    steps: int = 0  # samples taken since reset
     e: Any = 0.0
     q: Any = 0.0
     qe: Any = 0.0
@@ -320,14 +320,14 @@ class AdaptivePIDVelocity(Compensator):
         require_finite(e, "force error F_r - F")
         require_finite(v, "velocity v")
         s, p = self.state, self.params
-        h = self._h if s.k else 0.0
+        h = self._h if s.steps else 0.0
         q = p.w_p * e - p.w_v * v
         qe, qv = q * e, q * v
         s.int_q += h * (q + s.q)
         s.int_qe += h * (qe + s.qe)
         s.int_qv += h * (qv + s.qv)
         s.e, s.q, s.qe, s.qv = e, q, qe, qv
-        s.k += 1
+        s.steps += 1
         base_g = p.g0 + p.alpha1 * s.int_q + p.alpha2 * q
         base_k_p = p.k_p0 + p.beta1 * s.int_qe + p.beta2 * qe
         base_k_v = p.k_v0 - p.lambda1 * s.int_qv - p.lambda2 * qv

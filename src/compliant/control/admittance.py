@@ -50,7 +50,7 @@ class PIDParams:
 
 @dataclass(slots=True)
 class PIDState:
-    k: int = 0  # samples taken since reset
+    steps: int = 0  # samples taken since reset
     e: Any = 0.0  # last force error
     e_f: Any = 0.0  # low-passed error
     e_dot: Any = 0.0  # derivative of e_f
@@ -85,14 +85,14 @@ class PID(Compensator):
         e = F_r - F
         require_finite(e, "force error F_r - F")
         s, p = self.state, self.params
-        if s.k:
+        if s.steps:
             s.integral += self._h * (e + s.e)
             s.e_f = self._c * s.e_f + self._g * (e + s.e)
         else:
             s.e_f = e
         s.e_dot = p.omega_f * (e - s.e_f)
         s.e = e
-        s.k += 1
+        s.steps += 1
         s.x_f = p.k_p * e + p.k_i * s.integral + p.k_d * s.e_dot
         return s.x_f
 
@@ -133,7 +133,7 @@ def condition_29(axis: ServoAxisParams, k_e: float, k_p0: float, k_i: float) -> 
 
 @dataclass(slots=True)
 class AdaptivePIState:
-    k: int = 0
+    steps: int = 0  # samples taken since reset
     e: Any = 0.0
     integral: Any = 0.0
     k_p: Any = 0.0
@@ -169,10 +169,10 @@ class AdaptivePI(Compensator):
         e = F_r - F
         require_finite(e, "force error F_r - F")
         s, p = self.state, self.params
-        if s.k:
+        if s.steps:
             s.integral += self._h * (e + s.e)
         s.e = e
-        s.k += 1
+        s.steps += 1
         s.k_p = p.k_p0 + p.alpha * e * e
         s.x_f = s.k_p * e + p.k_i * s.integral
         return s.x_f

@@ -38,7 +38,7 @@ __all__ = [
 
 @dataclass(slots=True)
 class FilterState:
-    k: int = 0
+    steps: int = 0  # samples taken since reset
     F: Any = 0.0
     F_hat: Any = 0.0
     x_f: Any = 0.0
@@ -47,7 +47,7 @@ class FilterState:
 class ForceFilterCompensator(Compensator):
     """A compliance compensator built on the low-pass ``F^ = F/(k_d s + k_s)`` of (70).
 
-    Its state has fields ``k`` (samples taken), ``F`` (last force) and ``F_hat``. The
+    Its state has fields ``steps`` (samples taken), ``F`` (last force) and ``F_hat``. The
     first sample seeds ``F^`` at its static value ``F/k_s`` (0 for ``k_s = 0``), so that
     activation in contact causes no jump.
     """
@@ -66,7 +66,7 @@ class ForceFilterCompensator(Compensator):
     def _filter(self, F: Any) -> Any:
         """Advance ``F^`` by one sample of ``F`` and return it (call before ``k += 1``)."""
         s = self.state
-        if s.k:
+        if s.steps:
             s.F_hat = self._fc * s.F_hat + self._fg0 * F + self._fg1 * s.F
         else:
             s.F_hat = self._fseed * F
@@ -118,7 +118,7 @@ class Lag(ForceFilterCompensator):
         require_finite(F, "force F")
         s = self.state
         s.x_f = self._filter(F)
-        s.k += 1
+        s.steps += 1
         return s.x_f
 
 
@@ -185,7 +185,7 @@ class LagFeedforward(ForceFilterCompensator):
         require_finite(F, "force F")
         s, p = self.state, self.params
         F_hat = self._filter(F)
-        s.k += 1
+        s.steps += 1
         s.x_f = lead_lag_output(p.alpha, p.beta, p.k_d, p.k_s, F, F_hat)
         return s.x_f
 
@@ -220,7 +220,7 @@ class ImpedanceParams:
 
 @dataclass(slots=True)
 class ImpedanceState:
-    k: int = 0
+    steps: int = 0  # samples taken since reset
     F: Any = 0.0  # F_{k-1}
     F2: Any = 0.0  # F_{k-2}
     x_f: Any = 0.0
@@ -257,11 +257,11 @@ class Impedance(Compensator):
         """One sample: measured force ``F`` in, ``x_f`` out."""
         require_finite(F, "force F")
         s = self.state
-        if not s.k:
+        if not s.steps:
             s.F = s.F2 = self._useed * F
             s.x_f = s.x_f2 = self._yseed * F
         x_f = self._b0 * (F + 2.0 * s.F + s.F2) - self._a1 * s.x_f - self._a2 * s.x_f2
         s.F2, s.F = s.F, F
         s.x_f2, s.x_f = s.x_f, x_f
-        s.k += 1
+        s.steps += 1
         return x_f

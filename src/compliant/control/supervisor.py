@@ -107,7 +107,7 @@ class Fault:
 
 @dataclass(slots=True)
 class SupervisorState:
-    k: int = 0  # samples seen
+    steps: int = 0  # samples seen
     x_f: float = 0.0  # the command last output
     rate: float = 0.0  # its rate over the last sample
     last_F: float | None = None  # last good measurement
@@ -200,7 +200,7 @@ class Supervisor(Wrapper):
     def _fault(self, kind: str, detail: str) -> None:
         s = self.supervision
         s.faulted = True
-        s.faults.append(Fault(s.k, kind, detail))
+        s.faults.append(Fault(s.steps, kind, detail))
 
     def _measurement(self, F: Any, counter: int | None) -> float | None:
         """The force to use this sample, or None when the loop must not step (a fault)."""
@@ -270,8 +270,8 @@ class Supervisor(Wrapper):
             ):
                 self._fault("non-finite", f"inputs {inputs!r}")
                 F = None
-            if F is not None and s.k < p.tare_samples:  # taring: free-space samples, x_f held
-                s.bias += (F - s.bias) / (s.k + 1)
+            if F is not None and s.steps < p.tare_samples:  # taring: free-space samples, x_f held
+                s.bias += (F - s.bias) / (s.steps + 1)
             elif F is not None:
                 F -= s.bias
                 if self.mode == "admittance" and p.contact_force > 0 and abs(F) <= p.contact_force:
@@ -294,5 +294,5 @@ class Supervisor(Wrapper):
         )
         if frozen and (s.x_f != target or outward):  # anti-windup and projection: hold integrals
             self.inner.restore(frozen)
-        s.k += 1
+        s.steps += 1
         return s.x_f

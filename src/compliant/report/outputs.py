@@ -23,9 +23,14 @@ def prepare_out(out: str | Path) -> Path:
     return out
 
 
-def write_atomic(path: Path, write: Callable[[Path], Any]) -> Path:
-    """Call ``write(tmp)`` on a temporary file beside ``path``, then rename it into place."""
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=path.suffix)
+def write_atomic(path: Path, write: Callable[[Path], Any], *, suffix: str | None = None) -> Path:
+    """Call ``write(tmp)`` on a temporary file beside ``path``, then rename it into place.
+
+    The temporary name ends in ``suffix`` (default: ``path``'s, which matplotlib reads the
+    format from); it starts with a dot, so no glob of ``path``'s kind takes it.
+    """
+    end = path.suffix if suffix is None else suffix
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=end)
     os.close(fd)
     try:
         write(Path(tmp))
