@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 import scipy.signal
 
+from compliant.control import ControlStage
 from compliant.control.registry import COMPENSATORS
 from compliant.report.figures import plot_run
 from compliant.scenarios import build_compensator, load, run, signals
@@ -28,14 +29,19 @@ def best(stmt, number: int, repeat: int = 7) -> float:
     return min(timeit.repeat(stmt, number=number, repeat=repeat)) / number
 
 
-def step_costs() -> dict[str, float]:
+def step_costs() -> dict[str, tuple[float, float]]:
+    """Per compensator: a bare ``step`` and a step of the control stage around it (s)."""
     out = {}
     args = {"F_r": 10.0, "F": 9.5, "v": 0.01, "x_r": 0.2}
     for name in STEPPED:
         c = COMPENSATORS[name].build(dt=1e-3, **COMPENSATORS[name].example)
         a = [args[n] for n in c.inputs]
         c.step(*a)  # started: the steady-state path
-        out[name] = best(lambda c=c, a=a: c.step(*a), number=20000)
+        bare = best(lambda c=c, a=a: c.step(*a), number=20000)
+        stage = ControlStage(COMPENSATORS[name].build(dt=1e-3, **COMPENSATORS[name].example))
+        stage.step(9.5, F_r=10.0, x_r=0.2, v=0.01)
+        staged = best(lambda s=stage: s.step(9.5, F_r=10.0, x_r=0.2, v=0.01), number=20000)
+        out[name] = (bare, staged)
     return out
 
 
@@ -69,9 +75,9 @@ def main() -> None:
     print(
         f"machine: {platform.processor() or platform.machine()}, Python {platform.python_version()}"
     )
-    print("\n| compensator step (started) | µs per step |\n|---|---|")
-    for name, t in steps.items():
-        print(f"| {name} | {t * 1e6:.2f} |")
+    print("\n| compensator step (started) | µs per step | in a ControlStage, µs |\n|---|---|---|")
+    for name, (t, staged) in steps.items():
+        print(f"| {name} | {t * 1e6:.2f} | {staged * 1e6:.2f} |")
     print(f"\n| paper-6.2, {n} samples | ms | ratio to dlsim |\n|---|---|---|")
     print(f"| scipy.signal.dlsim, fixed-gain linear loop (43) | {t_dlsim * 1e3:.1f} | 1.00 |")
     label = "compliant run: nonlinear plant + MRAC, recorded"
@@ -79,23 +85,16 @@ def main() -> None:
     print(f"| its figure (plot_run, PNG) | {t_fig * 1e3:.1f} | {t_fig / t_dlsim:.2f} |")
     print(f"\nper control period in the run: {t_run / n * 1e6:.2f} µs")
     from compliant.control import AdaptivePI, AdaptivePIParams
-    from compliant.sim.batch import BatchPlant, simulate_batch
+    from compliant.models import ServoAxis, Surface, SurfaceParams
+    from compliant.sim.batch import simulate_batch
 
     loops = 1000
-    k_e = np.geomspace(10.0, 150.0, loops)  # stable for the paper's gains
-    axis = load("paper-6.1").axis
-    plant = BatchPlant(
-        np.full(loops, axis.J_m),
-        np.full(loops, axis.B_m),
-        np.full(loops, axis.K_m),
-        np.zeros(loops),
-        np.zeros(loops),
-        np.repeat(k_e[None, :], n, 0),
-    )
+    k_e = np.repeat(np.geomspace(10.0, 150.0, loops)[None, :], n, 0)  # stable, paper's gains
+    axis = ServoAxis(load("paper-6.1").axis, Surface(SurfaceParams(x_e=np.zeros(loops))), 1e-3)
     pi = AdaptivePI(AdaptivePIParams(1e-3, 0.004, 0.1, 1e-4))
     t_batch = best(
         lambda: simulate_batch(
-            pi, plant, x_r=np.full((n, loops), 0.2), F_r=np.full((n, loops), 10.0)
+            pi, axis, None, k_e=k_e, x_r=np.full((n, loops), 0.2), F_r=np.full((n, loops), 10.0)
         ),
         number=1,
         repeat=3,

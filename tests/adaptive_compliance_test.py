@@ -23,7 +23,7 @@ def test_target_model_matches_the_continuous_step_response_of_63():
     F_m = TargetModel(tau_m, k_m, k_d, k_s, DT).response(np.full(3001, x_r))
     t = np.arange(3001) * DT
     exact = k_m * x_r * (k_s + (k_d / tau_m - k_s) * np.exp(-t / tau_m))
-    assert F_m[0] == pytest.approx(2.5)  # F_m(0+) = k_m k_d y_r / tau_m (SPEC section 6)
+    assert F_m[0] == pytest.approx(2.5)  # F_m(0+) = k_m k_d y_r / tau_m (docs/equations.md §6)
     assert np.max(np.abs(F_m - exact)) < 1e-4 * k_m * x_r
 
 

@@ -120,5 +120,5 @@ def test_printed_plain_form_stalls_where_the_model_form_converges(run_loop, k_en
     model = run_loop(
         AdaptivePID(AdaptivePIDParams(dt=DT, **GAINS)), k_en=k_en, duration=3.0, F_r=10.0
     )
-    assert plain.at("F", 3.0) < 6.0  # SPEC 2.1: -alpha1 w_d e(0) in g takes seconds to work off
+    assert plain.at("F", 3.0) < 6.0  # equations.md §2.1: -alpha1 w_d e(0) takes seconds to go
     assert model.at("F", 3.0) > 9.5

@@ -146,7 +146,7 @@ def test_lag_feedforward_asymptote_centre(servo):
     exact = root_locus_map(
         servo, linearise(LagFeedforwardParams(1e-3, k_d, k_s, alpha, beta), servo, 1.0)
     )
-    K_m = servo.K_m  # SPEC 3.2: with b' = b + k_e/J_m the centre moves
+    K_m = servo.K_m  # docs/equations.md §3.2: with b' = b + k_e/J_m the centre moves
     expected = (-servo.a - k_s / k_d + (beta + k_s / K_m) / (alpha + k_d / K_m)) / 2
     assert exact.centre == pytest.approx(expected, rel=1e-9)
 
@@ -197,7 +197,7 @@ def test_paper_6_1_conditions(servo):
     assert conditions["(29)"].holds and conditions["(29)"].margin == pytest.approx(
         0.141 - 0.1, abs=1e-3
     )
-    assert not conditions["(26)"].holds  # SPEC 6.1: they do not satisfy (26)
+    assert not conditions["(26)"].holds  # docs/equations.md §6.1: they do not satisfy (26)
 
 
 def test_stability_beta_conditions_use_beta_m(servo):

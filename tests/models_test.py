@@ -1,4 +1,4 @@
-"""Servo axis (1), surface (2) and SPEC section 6, force sensor."""
+"""Servo axis (1), surface (2) and docs/equations.md §6, force sensor."""
 
 import numpy as np
 import pytest

@@ -2,8 +2,8 @@
 
 Section 6.1 commands a step ``x_r`` with no force feedback (``x_f = 0``) and reads the
 force response as a second-order loop ``F/x_r = G b'/(s^2 + a s + b')`` with forward gain
-``G = b k_e/b'`` and attenuation ``a``. A damper in the surface (SPEC §6: ``F = k_e x + c_e x'``
-while moving in) adds a zero, ``G b' (tau_z s + 1)/(s^2 + a s + b')`` with
+``G = b k_e/b'`` and attenuation ``a``. A damper in the surface (docs/equations.md §6:
+``F = k_e x + c_e x'`` while moving in) adds a zero, ``G b' (tau_z s + 1)/(s^2 + a s + b')`` with
 ``tau_z = c_e/k_e``, near the loop's bandwidth: it is fitted too (0 for a plain spring),
 else it biases ``a`` several-fold. :func:`identify_step` fits ``(a, b', G)`` to the
 whole recorded response: linear least squares on the twice-integrated equation for a
@@ -46,7 +46,7 @@ class StepFit:
     a: float
     b_prime: float
     forward_gain: float
-    tau_z: float  # time constant of the zero: c_e/k_e for a damper moving in (SPEC §6)
+    tau_z: float  # time constant of the zero: c_e/k_e for a damper moving in (docs/equations.md §6)
     x_r: float
     rms_residual: float
     k_e: float | None = None

@@ -6,8 +6,8 @@ force-controlled by the scenario's compensator and the others are position-contr
 ``X_c = (s_r, y_r +/- y_f, z0)`` with the orientation held.
 Each control period: the wrist sensor's force (tool weight removed) through the sensor
 model to the compensator, ``X_c`` through IK to the joint servo, then ``substeps``
-physics steps, each applying the surface's force (SPEC §6, :class:`compliant.models.Surface`)
-at the tool tip.
+physics steps, each applying the surface's force (docs/equations.md §6,
+:class:`compliant.models.Surface`) at the tool tip.
 """
 
 from __future__ import annotations

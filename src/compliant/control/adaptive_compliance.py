@@ -1,7 +1,7 @@
 """Implicit force control with adaptive compliance (Sections 5.2 and 5.3).
 
 Compliance mode (``x_c = x_r - x_f``). Both compensators are the lag-plus-feedforward
-law (70) with time-varying gains; neither needs the force rate. SPEC sections 3.3-3.4.
+law (70) with time-varying gains; neither needs the force rate. docs/equations.md §3.3-3.4.
 """
 
 from __future__ import annotations

@@ -1,6 +1,6 @@
 """Adaptive PID force compensator by model-reference adaptive control (15)-(20).
 
-Admittance mode (``e = F_r - F``, ``x_c = x_r + x_f``). SPEC section 2.1-2.2.
+Admittance mode (``e = F_r - F``, ``x_c = x_r + x_f``). docs/equations.md §2.1-2.2.
 """
 
 from __future__ import annotations
@@ -69,7 +69,7 @@ class AdaptivePIDParams:
     from the first error sample; ``error="plain"`` uses ``e`` itself as (18) prints it.
     The default is the model form because the printed form stalls with ``Q = I``: its
     ``∫q`` holds ``w_d (e - e(0))``, a constant ``-alpha1 w_d e(0)`` in ``g`` that takes
-    ``∫e >= (w_d/w_p) e(0)`` to work off (SPEC section 2.1).
+    ``∫e >= (w_d/w_p) e(0)`` to work off (docs/equations.md §2.1).
 
     ``(w_p, w_d)`` are computed from ``(zeta, omega, Q)`` by (81) unless both are given.
     ``omega_f`` is the cut-off (rad/s) of the first-order filter whose derivative is ``e'``.
@@ -228,7 +228,7 @@ class AdaptivePID(Compensator):
 
 @dataclass(frozen=True, slots=True, kw_only=True)
 class AdaptivePIDVelocityParams:
-    """Velocity form of the adaptive PID with sigma-modification (20), SPEC section 2.2.
+    """Velocity form of the adaptive PID with sigma-modification (20), docs/equations.md §2.2.
 
     ``w_v = k_e w_d``, ``k_v = k_e k_d`` and ``lambda_i = gamma_i k_e^2`` absorb the
     unknown environment stiffness; the ``sigma_i`` are the leakage rates.

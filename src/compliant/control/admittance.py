@@ -1,6 +1,6 @@
 """Explicit force control with fixed and adaptive-proportional gains (Section 4).
 
-Admittance mode: ``e = F_r - F``, ``x_c = x_r + x_f``, ``x_f = K(s) e`` (SPEC section 2).
+Admittance mode: ``e = F_r - F``, ``x_c = x_r + x_f``, ``x_f = K(s) e`` (docs/equations.md §2).
 Integrals use the trapezoidal rule at the period ``dt``, as the paper does.
 """
 
@@ -24,7 +24,7 @@ class PIDParams:
     """Fixed-gain PID force compensator ``x_f = k_p e + k_i ∫e dt + k_d e'``.
 
     ``k_d = 0`` gives the fixed PI compensator of (21)-(26). ``e'`` is the derivative of
-    the error low-passed at ``omega_f`` rad/s (first order, SPEC section 2.1).
+    the error low-passed at ``omega_f`` rad/s (first order, docs/equations.md §2.1).
     """
 
     dt: float

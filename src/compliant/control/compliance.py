@@ -1,7 +1,7 @@
 """Implicit force control with fixed compliance compensators (Section 5.1).
 
 Compliance mode: no force setpoint; ``x_c = x_r - x_f`` with ``x_f = K(s) F``
-(SPEC section 3). Discretised by the trapezoidal (Tustin) rule at ``dt``.
+(docs/equations.md §3). Discretised by the trapezoidal (Tustin) rule at ``dt``.
 """
 
 from __future__ import annotations

@@ -31,8 +31,8 @@ class CompensatorEntry:
     """A compensator class, its parameter class and any parameters the name fixes.
 
     ``example``: a working parameter set (without ``dt``) on the paper's servo, in inch,
-    second, pound-force: the paper's own gains where it gives them (Section 6, SPEC §2.1,
-    §3.3), otherwise values consistent with them.
+    second, pound-force: the paper's own gains where it gives them (Section 6,
+    docs/equations.md §2.1, §3.3), otherwise values consistent with them.
     """
 
     params: type
@@ -67,7 +67,7 @@ _ADAPTIVE_PID = dict(
     gamma2=1e-4,
     k_p0=0.005,
     k_d0=0.005,
-)  # SPEC section 2.1
+)  # docs/equations.md §2.1
 _VELOCITY = dict(
     w_p=0.5,
     w_v=1.0,
@@ -85,7 +85,7 @@ _VELOCITY = dict(
 )
 _STABILITY_BETA = dict(
     k_d=0.05, k_s=1.0, alpha=0.002, beta0=0.0099, gamma=0.012, tau=5.0, F_m=10.0
-)  # SPEC section 3.3
+)  # docs/equations.md §3.3
 
 COMPENSATORS: dict[str, CompensatorEntry] = {
     "pi": CompensatorEntry(

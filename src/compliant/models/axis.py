@@ -1,6 +1,6 @@
 """The position-controlled servo axis (1): ``J_m x'' + B_m x' + K_m (x - x_c) = -F``.
 
-One Cartesian coordinate of a position-controlled arm (SPEC §1). In free space
+One Cartesian coordinate of a position-controlled arm (docs/equations.md §1). In free space
 ``G(s) = b/(s^2 + a s + b)`` with ``a = B_m/J_m``, ``b = K_m/J_m``; in contact with a spring
 ``k_e``, ``b' = (K_m + k_e)/J_m`` (3)-(4).
 

@@ -1,4 +1,6 @@
-"""Contact environments: a spring surface with a series force sensor and a damper (2), SPEC §6.
+"""Contact environments: a spring surface, a series force sensor and a damper (2), §6.
+
+Sections ``§n`` are those of docs/equations.md.
 
 Sign convention: positive ``x`` points into the surface; ``F > 0`` is compressive.
 """
@@ -42,7 +44,7 @@ class SurfaceParams:
 
     - ``k_en``: environment stiffness; ``k_sn``: sensor stiffness in series (``inf``:
       rigid sensor).
-    - ``c_e``: the one-directional damper of SPEC §6, acting only while moving in
+    - ``c_e``: the one-directional damper of docs/equations.md §6, acting only while moving in
       (``v > 0``): ``F = k_e (x - x_e) + c_e v``; moving out ``F = k_e (x - x_e)``.
     - ``changes``: ``((t, k_en), ...)``: from time ``t`` on the environment stiffness is
       ``k_en`` (an abrupt change, e.g. 100 -> 25 lb/in at 2.5 s).
