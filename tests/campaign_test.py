@@ -194,3 +194,43 @@ def test_two_controllers_with_one_name_are_refused(tmp_path):
     path.write_text(SMALL.replace('name = "MRAC"', 'name = "adaptive PI"'))
     with pytest.raises(ScenarioError, match="'adaptive PI' is used twice"):
         load_campaign(str(path))
+
+
+def test_the_velocity_form_runs_in_a_campaign(tmp_path):
+    velocity = (
+        "controller={type='adaptive-pid-velocity', w_p=0.5, w_v=1.0, alpha1=50.0, alpha2=0.1,"
+        " beta1=0.05, beta2=1e-3, lambda1=100.0, lambda2=1.0, sigma1=0.01, sigma2=0.01,"
+        " sigma3=0.01, k_p0=0.005, k_v0=0.5}"
+    )
+    path = tmp_path / "velocity.toml"
+    path.write_text(
+        f"""
+name = "velocity"
+duration = 3.0
+[axes."environment.k_en"]
+values = [30.0, 300.0]
+[[controllers]]
+name = "velocity form"
+scenario = "paper-6.1"
+set = ["environment.changes=[]", "{velocity}"]
+"""
+    )
+    results = run_campaign(load_campaign(str(path)), tmp_path / "out")
+    for k_en, row in zip((30.0, 300.0), results.itertuples(), strict=True):
+        alone = run(
+            load(
+                "paper-6.1",
+                ["duration=3.0", "environment.changes=[]", velocity, f"environment.k_en={k_en}"],
+            )
+        )
+        assert row.final_k_v == pytest.approx(float(alone["k_v"][-1]), abs=1e-12)
+        assert row.iae == pytest.approx(
+            float(
+                np.sum(
+                    np.abs(alone["F"] - alone["F_target"])[1:]
+                    + np.abs(alone["F"] - alone["F_target"])[:-1]
+                )
+                * 5e-4
+            ),
+            rel=1e-9,
+        )

@@ -86,6 +86,8 @@ class StabilityBetaParams:
     exceeds the static target ``F_m = k_m x_ss`` (52) and falls below it. Sufficient
     stability (55): ``beta_m < alpha (a + k_s/k_d)``; conservative (56):
     ``beta_m/alpha < k_s/k_d``, with ``beta_m`` from :meth:`beta_m` (54).
+    Units: ``dt`` s, ``k_d`` s, ``k_s`` 1, ``alpha`` in s/lb, ``beta0`` and ``gamma``
+    in/lb, ``tau`` and ``F_m`` lb.
     """
 
     dt: float
@@ -190,6 +192,9 @@ class MRACParams:
     force rate; ``"integral"`` integrates ``e F'`` with ``F'`` the derivative of ``F``
     low-passed at ``omega_f`` rad/s (also used for ``gamma2 > 0``). The two agree while
     ``F`` is continuous; where ``F`` jumps the by-parts form counts the jump.
+    Units: ``dt`` and ``tau_m`` s, ``k_m`` lb/in, ``k_d`` s, ``k_s`` 1, ``alpha`` in s/lb,
+    ``beta`` in/lb, ``omega_f`` rad/s; the rates make ``alpha`` and ``beta`` so from
+    ``∫e F' dt`` and ``∫e F dt`` (lb^2 and lb^2 s).
     """
 
     dt: float

@@ -73,6 +73,8 @@ class AdaptivePIDParams:
 
     ``(w_p, w_d)`` are computed from ``(zeta, omega, Q)`` by (81) unless both are given.
     ``omega_f`` is the cut-off (rad/s) of the first-order filter whose derivative is ``e'``.
+    Units: ``dt`` s; ``g0`` in, ``k_p0`` in/lb, ``k_d0`` in s/lb; ``omega`` rad/s; the
+    adaptation rates make ``g``, ``k_p``, ``k_d`` those units from ``q`` (lb/s weighted).
     """
 
     dt: float
@@ -231,7 +233,8 @@ class AdaptivePIDVelocityParams:
     """Velocity form of the adaptive PID with sigma-modification (20), docs/equations.md §2.2.
 
     ``w_v = k_e w_d``, ``k_v = k_e k_d`` and ``lambda_i = gamma_i k_e^2`` absorb the
-    unknown environment stiffness; the ``sigma_i`` are the leakage rates.
+    unknown environment stiffness; the ``sigma_i`` are the leakage rates (1/s).
+    Units: ``dt`` s; ``g0`` in, ``k_p0`` in/lb, ``k_v0`` s (in per in/s of velocity).
     """
 
     dt: float

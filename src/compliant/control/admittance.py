@@ -25,6 +25,8 @@ class PIDParams:
 
     ``k_d = 0`` gives the fixed PI compensator of (21)-(26). ``e'`` is the derivative of
     the error low-passed at ``omega_f`` rad/s (first order, docs/equations.md §2.1).
+    Units (inch, pound-force, second; or SI): ``dt`` s, ``k_p`` in/lb, ``k_i`` in/(lb s),
+    ``k_d`` in s/lb.
     """
 
     dt: float
@@ -102,6 +104,7 @@ class AdaptivePIParams:
     """Adaptive PI force compensator (27), (31): ``k_p = k_p0 + alpha e^2``.
 
     Stability for every gain history (29): ``0 < k_i < a (k_p0 + b'/(b k_e))``.
+    Units: ``dt`` s, ``k_p0`` in/lb, ``k_i`` in/(lb s), ``alpha`` in/lb^3 (or SI).
     """
 
     dt: float

@@ -80,6 +80,7 @@ class LagParams:
 
     ``k_d = 0`` is a pure spring (stiffness control); ``k_s = 0`` is Whitney's damping
     control. Root locus (Fig. 10): asymptotes at ±60°, unstable above some ``k_e``.
+    Units: ``dt`` s, ``k_d`` lb s/in, ``k_s`` lb/in (``x_f`` in for ``F`` in lb).
     """
 
     dt: float
@@ -134,7 +135,8 @@ class LagFeedforwardParams:
     ``alpha = k_f k_d``, ``beta = k_f k_s + k`` (see :meth:`from_feedforward`). ``beta``
     may be negative (positive force feedback, which the adaptive scheme reaches on soft
     surfaces). Routh (40): ``beta < beta_max``; sufficient for stiff environments (41):
-    ``beta/alpha < a + k_s/k_d``.
+    ``beta/alpha < a + k_s/k_d``. Units: ``dt`` s, ``k_d`` s, ``k_s`` 1 (dimensionless
+    filter), ``alpha`` in s/lb, ``beta`` in/lb.
     """
 
     dt: float
@@ -198,6 +200,7 @@ class ImpedanceParams:
     impedance control (74): target inertia ``m``, damping ``d`` and stiffness ``k``
     between the reference and the commanded position. Root locus (Fig. 10): asymptotes
     at ±45° and ±135°. Its ``x_r -> F`` dynamics depend on ``k_e`` (75).
+    Units: ``dt`` s, ``m`` lb s^2/in, ``d`` lb s/in, ``k`` lb/in.
     """
 
     dt: float

@@ -27,7 +27,11 @@ __all__ = ["ServoAxis", "ServoAxisParams"]
 
 @dataclass(frozen=True, slots=True)
 class ServoAxisParams:
-    """Servo inertia ``J_m``, damping ``B_m`` and position-loop stiffness ``K_m`` (1)."""
+    """Servo inertia ``J_m``, damping ``B_m`` and position-loop stiffness ``K_m`` (1).
+
+    Units: ``K_m`` lb/in, ``B_m`` lb s/in, ``J_m`` lb s^2/in (or N/m, N s/m, kg), so that
+    ``a = B_m/J_m`` is in 1/s and ``b = K_m/J_m`` in 1/s^2.
+    """
 
     J_m: float
     B_m: float

@@ -42,6 +42,8 @@ def series_stiffness(k_en: Any, k_sn: Any) -> Any:
 class SurfaceParams:
     """A surface at ``x_e`` whose stiffness may change with time and tangent position.
 
+    Units: ``x_e`` in; stiffnesses lb/in; ``c_e`` lb s/in; times s; positions in (or SI).
+
     - ``k_en``: environment stiffness; ``k_sn``: sensor stiffness in series (``inf``:
       rigid sensor).
     - ``c_e``: the one-directional damper of docs/equations.md §6, acting only while moving in
