@@ -4,7 +4,12 @@ After H. Seraji, *Adaptive Force Control in Compliant Motion*. Importing the pac
 imports only numpy and scipy; plotting and the command line load on use.
 """
 
-from ._numeric import NonFiniteInputError
+from importlib.metadata import PackageNotFoundError, version
 
-__version__ = "0.1.0"
-__all__ = ["NonFiniteInputError", "__version__"]
+from ._numeric import NonFiniteError, NonFiniteInputError, NonFiniteOutputError
+
+try:
+    __version__ = version("compliant")
+except PackageNotFoundError:  # pragma: no cover - run from a source tree, not installed
+    __version__ = "0.0.0+unknown"
+__all__ = ["NonFiniteError", "NonFiniteInputError", "NonFiniteOutputError", "__version__"]

@@ -13,28 +13,62 @@ from typing import Any
 import numpy as np
 
 __all__ = [
+    "NonFiniteError",
     "NonFiniteInputError",
+    "NonFiniteOutputError",
     "as_number",
     "check_params",
+    "finite_output",
     "require_finite",
 ]
 
 
-class NonFiniteInputError(ValueError):
+class NonFiniteError(ValueError):
+    """A value that must be a finite number is NaN, infinite or beyond a float's range."""
+
+
+class NonFiniteInputError(NonFiniteError):
     """A measurement or command handed to a compensator or model is NaN or infinite."""
+
+
+class NonFiniteOutputError(NonFiniteError):
+    """A law's output is not finite: its inputs or gains are beyond its range."""
 
 
 def require_finite(value: Any, name: str) -> None:
     """Raise :class:`NonFiniteInputError` unless ``value`` (float or array) is finite.
 
-    Cheap on the hot path: one subtraction for a Python (or numpy) float.
+    Cheap on the hot path: one subtraction for a Python (or numpy) float. An integer
+    beyond a float's range is not finite either.
     """
     if isinstance(value, float):  # also numpy's float64
         if value - value == 0.0:
             return
-    elif np.all(np.isfinite(value)):
-        return
-    raise NonFiniteInputError(f"{name} is not finite: {value!r}")
+    elif isinstance(value, int) and not isinstance(value, bool):
+        if abs(value) < 2**1023:
+            return
+    else:
+        try:
+            if np.all(np.isfinite(value)):
+                return
+        except TypeError:
+            raise NonFiniteInputError(f"{name} is not a number: {value!r:.60}") from None
+    raise NonFiniteInputError(f"{name} is not finite: {value!r:.60}")
+
+
+def finite_output(x_f: Any, law: Any) -> Any:
+    """``x_f``, unless it is a non-finite float: then :class:`NonFiniteOutputError`.
+
+    Every law returns through this, so that no NaN or infinity leaves a compensator
+    silently. Arrays (a batch of loops) pass: the batch records a loop's divergence, and
+    its metrics judge it.
+    """
+    if isinstance(x_f, float) and x_f - x_f != 0.0:
+        raise NonFiniteOutputError(
+            f"{type(law).__name__}: x_f = {x_f!r} is not finite: the inputs or the adapted "
+            f"gains are beyond the law's range (see docs/safety.md)"
+        )
+    return x_f
 
 
 def as_number(value: Any) -> Any:
@@ -52,6 +86,11 @@ def _is_number(value: Any) -> bool:
     return isinstance(value, np.ndarray) and value.dtype.kind in "fi"
 
 
+#: The magnitudes every parameter must lie between (or be 0): within them the laws and
+#: models keep finite arithmetic for inputs up to about 1e100 (docs/safety.md).
+MAGNITUDE = (1e-100, 1e100)
+
+
 def check_params(
     params: Any,
     *,
@@ -61,22 +100,33 @@ def check_params(
 ) -> None:
     """Validate the float fields of a parameter dataclass.
 
-    Every field annotated ``float`` must be a real number (``TypeError`` otherwise) and
-    finite unless listed in ``allow_inf``; fields in ``positive`` must be > 0 and fields
-    in ``nonnegative`` >= 0 (``ValueError`` naming the class, the field and the rule).
-    Arrays are checked elementwise.
+    Every field annotated ``float`` must be a real number (``TypeError`` otherwise),
+    finite unless listed in ``allow_inf``, and 0 or of a magnitude within ``MAGNITUDE``;
+    fields in ``positive`` must be > 0 and fields in ``nonnegative`` >= 0 (``ValueError``
+    naming the class, the field and the rule). Arrays are checked elementwise.
     """
     cls = type(params).__name__
     allow_inf = set(allow_inf)
+    low, high = MAGNITUDE
     for f in fields(params):
         if f.type not in ("float", float):
             continue
         value = getattr(params, f.name)
         if not _is_number(value):
-            raise TypeError(f"{cls}.{f.name} must be a number, got {value!r}")
-        bad = ~np.isfinite(value) if f.name not in allow_inf else np.isnan(value)
+            raise TypeError(f"{cls}.{f.name} must be a number, got {value!r:.60}")
+        try:
+            size = np.abs(np.asarray(value, dtype=float))
+        except OverflowError:
+            raise ValueError(f"{cls}.{f.name} is beyond a float's range") from None
+        bad = ~np.isfinite(size) if f.name not in allow_inf else np.isnan(size)
         if np.any(bad):
             raise ValueError(f"{cls}.{f.name} must be finite, got {value!r}")
+        finite = np.isfinite(size)
+        if np.any(finite & ((size > high) | ((size < low) & (size > 0)))):
+            raise ValueError(
+                f"{cls}.{f.name} must be 0 or of a magnitude between {low:g} and {high:g}, "
+                f"got {value!r}"
+            )
     for name in positive:
         if not np.all(np.asarray(getattr(params, name)) > 0):
             raise ValueError(f"{cls}.{name} must be > 0, got {getattr(params, name)!r}")

@@ -18,7 +18,7 @@ from typing import Any
 import mujoco
 import numpy as np
 
-from .._numeric import NonFiniteInputError
+from .._numeric import NonFiniteError, NonFiniteInputError
 from ..control.base import Compensator
 from ..control.cartesian import CartesianCompliance
 from ..control.stage import ControlStage, as_stage
@@ -143,7 +143,7 @@ def simulate_arm(
                 mujoco.mj_step2(m, d)
             if not np.isfinite(d.qacc).all():
                 raise NonFiniteInputError("joint accelerations are not finite")
-    except NonFiniteInputError as exc:
+    except NonFiniteError as exc:
         raise SimulationDivergedError(
             f"the arm loop diverged at t = {k * dt:.4f} s ({exc})"
         ) from None

@@ -15,6 +15,7 @@ import numpy as np
 from .._numeric import (
     as_number,
     check_params,
+    finite_output,
     lowpass_coefficients,
     require_finite,
     require_finite_derived,
@@ -101,6 +102,8 @@ class StabilityBetaParams:
 
     def __post_init__(self) -> None:
         check_params(self, positive=("dt", "k_d", "tau"), nonnegative=("k_s", "gamma"))
+        with np.errstate(over="ignore"):
+            require_finite_derived(self, self.beta_m())
 
     def beta_m(self) -> Any:
         """Bound (54), (100): ``beta + F dbeta/dF <= beta0 + gamma (1 + exp(F_m/tau - 2))``."""
@@ -173,9 +176,14 @@ class StabilityBeta(ForceFilterCompensator):
         F_hat = self._filter(F)
         s.steps += 1
         u = (p.F_m - F) / p.tau
-        s.beta = p.beta0 + p.gamma * (1.0 - (math.exp(u) if u.__class__ is float else np.exp(u)))
+        if u.__class__ is float:
+            grow = math.exp(u) if u < 709.0 else math.inf  # beyond: beta -> -inf, refused
+        else:
+            with np.errstate(over="ignore"):
+                grow = np.exp(u)
+        s.beta = p.beta0 + p.gamma * (1.0 - grow)
         s.x_f = lead_lag_output(p.alpha, s.beta, p.k_d, p.k_s, F, F_hat)
-        return s.x_f
+        return finite_output(s.x_f, self)
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -340,4 +348,4 @@ class MRACompliance(ForceFilterCompensator):
         s.alpha, s.int_alpha = leaky_integral(base_alpha, p.sigma1, h, s.int_alpha, s.alpha)
         s.beta, s.int_beta = leaky_integral(base_beta, p.sigma2, h, s.int_beta, s.beta)
         s.x_f = lead_lag_output(s.alpha, s.beta, p.k_d, p.k_s, F, F_hat)
-        return s.x_f
+        return finite_output(s.x_f, self)

@@ -11,7 +11,14 @@ from typing import TYPE_CHECKING, Any, Literal
 import numpy as np
 import scipy.linalg
 
-from .._numeric import check_params, lowpass_coefficients, require_finite, require_finite_derived
+from .._numeric import (
+    NonFiniteInputError,
+    check_params,
+    finite_output,
+    lowpass_coefficients,
+    require_finite,
+    require_finite_derived,
+)
 from .base import Compensator
 from .linear import Condition, Linearisation, pid_fraction
 
@@ -201,7 +208,10 @@ class AdaptivePID(Compensator):
 
     def step(self, F_r: Any, F: Any) -> Any:
         """One sample: force setpoint ``F_r`` and measured force ``F`` in, ``x_f`` out."""
-        e = F_r - F
+        try:
+            e = F_r - F
+        except OverflowError:  # an integer beyond a float's range
+            raise NonFiniteInputError(f"force error F_r - F: {F_r!r:.40} - {F!r:.40}") from None
         require_finite(e, "force error F_r - F")
         s, p = self.state, self.params
         if s.steps:
@@ -225,7 +235,7 @@ class AdaptivePID(Compensator):
         s.k_p = p.k_p0 + p.beta1 * s.int_qe + p.beta2 * qe
         s.k_d = p.k_d0 + p.gamma1 * s.int_qd + p.gamma2 * qd
         s.x_f = s.g + s.k_p * e + s.k_d * e_dot
-        return s.x_f
+        return finite_output(s.x_f, self)
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -319,7 +329,10 @@ class AdaptivePIDVelocity(Compensator):
 
     def step(self, F_r: Any, F: Any, v: Any) -> Any:
         """One sample: setpoint ``F_r``, measured force ``F`` and velocity ``v`` in."""
-        e = F_r - F
+        try:
+            e = F_r - F
+        except OverflowError:  # an integer beyond a float's range
+            raise NonFiniteInputError(f"force error F_r - F: {F_r!r:.40} - {F!r:.40}") from None
         require_finite(e, "force error F_r - F")
         require_finite(v, "velocity v")
         s, p = self.state, self.params
@@ -338,4 +351,4 @@ class AdaptivePIDVelocity(Compensator):
         s.k_p, s.int_k_p = leaky_integral(base_k_p, p.sigma2, h, s.int_k_p, s.k_p)
         s.k_v, s.int_k_v = leaky_integral(base_k_v, p.sigma3, h, s.int_k_v, s.k_v)
         s.x_f = s.g + s.k_p * e - s.k_v * v
-        return s.x_f
+        return finite_output(s.x_f, self)

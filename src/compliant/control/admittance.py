@@ -9,7 +9,14 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
-from .._numeric import check_params, lowpass_coefficients, require_finite, require_finite_derived
+from .._numeric import (
+    NonFiniteInputError,
+    check_params,
+    finite_output,
+    lowpass_coefficients,
+    require_finite,
+    require_finite_derived,
+)
 from .base import Compensator
 from .linear import Condition, Linearisation, condition_25, condition_26, pid_fraction
 
@@ -84,7 +91,10 @@ class PID(Compensator):
 
     def step(self, F_r: Any, F: Any) -> Any:
         """One sample: force setpoint ``F_r`` and measured force ``F`` in, ``x_f`` out."""
-        e = F_r - F
+        try:
+            e = F_r - F
+        except OverflowError:  # an integer beyond a float's range
+            raise NonFiniteInputError(f"force error F_r - F: {F_r!r:.40} - {F!r:.40}") from None
         require_finite(e, "force error F_r - F")
         s, p = self.state, self.params
         if s.steps:
@@ -96,7 +106,7 @@ class PID(Compensator):
         s.e = e
         s.steps += 1
         s.x_f = p.k_p * e + p.k_i * s.integral + p.k_d * s.e_dot
-        return s.x_f
+        return finite_output(s.x_f, self)
 
 
 @dataclass(frozen=True, slots=True)
@@ -169,7 +179,10 @@ class AdaptivePI(Compensator):
 
     def step(self, F_r: Any, F: Any) -> Any:
         """One sample: force setpoint ``F_r`` and measured force ``F`` in, ``x_f`` out."""
-        e = F_r - F
+        try:
+            e = F_r - F
+        except OverflowError:  # an integer beyond a float's range
+            raise NonFiniteInputError(f"force error F_r - F: {F_r!r:.40} - {F!r:.40}") from None
         require_finite(e, "force error F_r - F")
         s, p = self.state, self.params
         if s.steps:
@@ -178,4 +191,4 @@ class AdaptivePI(Compensator):
         s.steps += 1
         s.k_p = p.k_p0 + p.alpha * e * e
         s.x_f = s.k_p * e + p.k_i * s.integral
-        return s.x_f
+        return finite_output(s.x_f, self)

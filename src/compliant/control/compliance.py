@@ -14,6 +14,7 @@ import numpy as np
 from .._numeric import (
     as_number,
     check_params,
+    finite_output,
     first_order_coefficients,
     require_finite,
     require_finite_derived,
@@ -120,7 +121,7 @@ class Lag(ForceFilterCompensator):
         s = self.state
         s.x_f = self._filter(F)
         s.steps += 1
-        return s.x_f
+        return finite_output(s.x_f, self)
 
 
 def damping_control(dt: float, k_d: float) -> Lag:
@@ -189,7 +190,7 @@ class LagFeedforward(ForceFilterCompensator):
         F_hat = self._filter(F)
         s.steps += 1
         s.x_f = lead_lag_output(p.alpha, p.beta, p.k_d, p.k_s, F, F_hat)
-        return s.x_f
+        return finite_output(s.x_f, self)
 
 
 @dataclass(frozen=True, slots=True)
@@ -267,4 +268,4 @@ class Impedance(Compensator):
         s.F2, s.F = s.F, F
         s.x_f2, s.x_f = s.x_f, x_f
         s.steps += 1
-        return x_f
+        return finite_output(x_f, self)

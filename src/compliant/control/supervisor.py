@@ -4,8 +4,10 @@ It wraps a compensator without changing its code and has the same ``step`` (plus
 optional sample ``counter``), so a loop runs it in place of the compensator. Per sample:
 
 1. **Measurement faults.** ``F = None`` is a dropped sample, as is a ``counter`` that does
-   not advance (stale); up to ``max_dropped`` in a row are bridged by the last good value,
-   one more is a fault. A non-finite ``F`` (or setpoint, or reference) is a fault at once.
+   not advance (stale; one that jumps back by more than ``COUNTER_WINDOW`` has wrapped);
+   up to ``max_dropped`` in a row are bridged by the last good value, one more is a
+   fault. A non-finite ``F`` (or setpoint, or reference) is a fault at once, and so is a
+   non-finite output of the compensator (its state is put back as it was).
 2. **Force stop.** ``|F| > F_stop`` is a fault (a reflex, as libfranka's).
 3. **Fault state** (latched until :meth:`clear`): the compensator is no longer stepped; the
    command is held (``stop = "hold"``), or retracts from the surface at ``retract_speed``
@@ -22,13 +24,29 @@ Like libfranka's reflexes, this is not a certified safety function (docs/safety.
 from __future__ import annotations
 
 import math
+import numbers
 from dataclasses import dataclass, field
 from typing import Any, Literal
 
-from .._numeric import check_params
+from .._numeric import NonFiniteError, check_params
 from .base import Compensator, Wrapper
 
-__all__ = ["Fault", "Supervisor", "SupervisorParams", "limit_command"]
+__all__ = ["COUNTER_WINDOW", "Fault", "Supervisor", "SupervisorParams", "limit_command"]
+
+#: A sample counter behind the last one by at most this many is stale; one further back
+#: has wrapped (a 16-bit counter passing 65535) or restarted, and counts as new.
+COUNTER_WINDOW = 1024
+
+
+def _finite_float(value: Any) -> float | None:
+    """``value`` as a finite float (any real number type, numpy's included), else None."""
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        return None
+    try:
+        number = float(value)
+    except OverflowError:
+        return None
+    return number if math.isfinite(number) else None
 
 
 @dataclass(frozen=True, slots=True)
@@ -178,6 +196,7 @@ class Supervisor(Wrapper):
         self.supervision = SupervisorState()
         self._old: Compensator | None = None  # the compensator before a retune, for one sample
         self._blend_samples = 1
+        self._poisoned = False  # the compensator's output went non-finite: reset on clear
 
     @property
     def faulted(self) -> bool:
@@ -191,11 +210,16 @@ class Supervisor(Wrapper):
         """Reset the compensator and the supervision (faults cleared)."""
         self.inner.reset(state)
         self.supervision = SupervisorState()
+        self._poisoned = False
 
     def clear(self) -> None:
-        """Acknowledge the faults and resume stepping the compensator from where it stopped."""
+        """Acknowledge the faults and resume stepping the compensator from where it stopped
+        (from its initial state if it had given a non-finite output)."""
         s = self.supervision
         s.faulted, s.dropped = False, 0
+        if self._poisoned:
+            self.inner.reset()
+            self._poisoned = False
 
     def _fault(self, kind: str, detail: str) -> None:
         s = self.supervision
@@ -205,7 +229,11 @@ class Supervisor(Wrapper):
     def _measurement(self, F: Any, counter: int | None) -> float | None:
         """The force to use this sample, or None when the loop must not step (a fault)."""
         s, p = self.supervision, self.sup
-        stale = counter is not None and s.last_counter is not None and counter <= s.last_counter
+        stale = (
+            counter is not None
+            and s.last_counter is not None
+            and 0 <= s.last_counter - counter <= COUNTER_WINDOW
+        )
         if F is None or stale:
             s.dropped += 1
             if s.dropped > p.max_dropped or s.last_F is None:
@@ -215,20 +243,26 @@ class Supervisor(Wrapper):
                 )
                 return None
             return s.last_F
-        if not isinstance(F, int | float) or not math.isfinite(F):
-            self._fault("non-finite", f"F = {F!r}")
+        F = _finite_float(F)
+        if F is None:
+            self._fault("non-finite", f"F = {F!r:.60}")
             return None
-        rate = 0.0 if s.last_F is None else (float(F) - s.last_F) / self.dt
-        s.dropped, s.last_F = 0, float(F)
+        rate = 0.0 if s.last_F is None else (F - s.last_F) / self.dt
+        s.dropped, s.last_F = 0, F
         if counter is not None:
             s.last_counter = counter
+        if abs(F) > p.F_stop:
+            self._fault("force", f"|F| = {abs(F):.6g} > F_stop = {p.F_stop:.6g}")
+            return None
         predicted = abs(F + p.F_stop_lead * rate)
-        if abs(F) > p.F_stop or predicted > p.F_stop:
+        if predicted > p.F_stop:
             self._fault(
-                "force", f"|F| = {abs(F):.6g} (predicted {predicted:.6g}) > F_stop = {p.F_stop:.6g}"
+                "force",
+                f"|F + F_stop_lead dF/dt| = {predicted:.6g} > F_stop = {p.F_stop:.6g} "
+                f"(|F| = {abs(F):.6g} rising at {rate:.6g}/s)",
             )
             return None
-        return float(F)
+        return F
 
     def retune(self, params: Any, blend_time: float = 0.5) -> None:
         """Change the compensator's parameters while running, bumplessly.
@@ -244,15 +278,21 @@ class Supervisor(Wrapper):
         self._old, self.inner = self.inner, self.inner.retuned(params)
         self._blend_samples = max(1, round(blend_time / self.dt))
 
-    def _compensate(self, args: list[Any]) -> float:
-        """The compensator's command, with a retune's offset fading out."""
+    def _compensate(self, args: list[Any]) -> float | None:
+        """The compensator's command, with a retune's offset fading out; ``None`` (and a
+        fault) if the compensator's output is not finite."""
         s = self.supervision
-        x = float(self.inner.step(*args))
-        old = self._old
-        if old is not None:  # first sample after a retune: measure the offset to fade
-            s.blend = float(old.step(*args)) - x
-            s.blend_step = s.blend / self._blend_samples
-            self._old = None
+        try:
+            x = float(self.inner.step(*args))
+            old = self._old
+            if old is not None:  # first sample after a retune: measure the offset to fade
+                s.blend = float(old.step(*args)) - x
+                s.blend_step = s.blend / self._blend_samples
+                self._old = None
+        except NonFiniteError as exc:
+            self._fault("non-finite", f"compensator output: {exc}")
+            self._poisoned = True
+            return None
         if s.blend:
             x += s.blend
             s.blend = s.blend - s.blend_step if abs(s.blend) > abs(s.blend_step) else 0.0
@@ -265,10 +305,8 @@ class Supervisor(Wrapper):
         if not s.faulted:
             F = self._measurement(inputs[self._F_index], counter)
             others = [v for i, v in enumerate(inputs) if i != self._F_index]
-            if F is not None and not all(
-                isinstance(v, int | float) and math.isfinite(v) for v in others
-            ):
-                self._fault("non-finite", f"inputs {inputs!r}")
+            if F is not None and any(_finite_float(v) is None for v in others):
+                self._fault("non-finite", f"inputs {inputs!r:.80}")
                 F = None
             if F is not None and s.steps < p.tare_samples:  # taring: free-space samples, x_f held
                 s.bias += (F - s.bias) / (s.steps + 1)
@@ -281,7 +319,12 @@ class Supervisor(Wrapper):
                     frozen = self.inner.snapshot(self._held)
                     args = list(inputs)
                     args[self._F_index] = F
-                    target = self._compensate(args)
+                    command = self._compensate(args)
+                    if command is None:  # the state it left is restored; the command holds
+                        self.inner.restore(frozen)
+                        frozen = None
+                    else:
+                        target = command
         if s.faulted and p.stop == "retract":
             target = s.x_f + self._retract * p.retract_speed * self.dt
         s.x_f, s.rate = limit_command(

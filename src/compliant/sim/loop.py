@@ -13,7 +13,7 @@ from typing import Any
 
 import numpy as np
 
-from .._numeric import NonFiniteInputError
+from .._numeric import NonFiniteError
 from ..control.base import Compensator
 from ..control.stage import ControlStage, as_stage
 from ..models import ForceSensor, ServoAxis
@@ -158,7 +158,7 @@ def simulate(
             rows.append((x, v, x_c, stage.x_f, F, math.nan if F_meas is None else F_meas))
             logged.append(signals(stage.state))
             x, v = advance(x, v, x_c, k_e_i)
-    except NonFiniteInputError as exc:
+    except NonFiniteError as exc:
         raise SimulationDivergedError(f"the loop diverged at t = {i * dt:.4f} s ({exc})") from None
     data = np.array(rows).reshape(n, 6)
     columns = {"t": t, "x": data[:, 0], "v": data[:, 1], "x_r": np.asarray(x_r, dtype=float)}
