@@ -86,8 +86,9 @@ def _is_number(value: Any) -> bool:
     return isinstance(value, np.ndarray) and value.dtype.kind in "fi"
 
 
-#: The magnitudes every parameter must lie between (or be 0): within them the laws and
-#: models keep finite arithmetic for inputs up to about 1e100 (docs/safety.md).
+#: No parameter may exceed the larger magnitude, and none that must be > 0 (a period, a
+#: time constant, a divisor) may be below the smaller: within them the laws and models
+#: keep finite arithmetic for inputs up to about 1e100 (docs/safety.md).
 MAGNITUDE = (1e-100, 1e100)
 
 
@@ -101,12 +102,13 @@ def check_params(
     """Validate the float fields of a parameter dataclass.
 
     Every field annotated ``float`` must be a real number (``TypeError`` otherwise),
-    finite unless listed in ``allow_inf``, and 0 or of a magnitude within ``MAGNITUDE``;
-    fields in ``positive`` must be > 0 and fields in ``nonnegative`` >= 0 (``ValueError``
-    naming the class, the field and the rule). Arrays are checked elementwise.
+    finite unless listed in ``allow_inf``, and of a magnitude below ``MAGNITUDE[1]``;
+    fields in ``positive`` must be > 0 and at least ``MAGNITUDE[0]``, fields in
+    ``nonnegative`` >= 0 (``ValueError`` naming the class, the field and the rule).
+    Arrays are checked elementwise.
     """
     cls = type(params).__name__
-    allow_inf = set(allow_inf)
+    allow_inf, positive = set(allow_inf), tuple(positive)
     low, high = MAGNITUDE
     for f in fields(params):
         if f.type not in ("float", float):
@@ -121,12 +123,10 @@ def check_params(
         bad = ~np.isfinite(size) if f.name not in allow_inf else np.isnan(size)
         if np.any(bad):
             raise ValueError(f"{cls}.{f.name} must be finite, got {value!r}")
-        finite = np.isfinite(size)
-        if np.any(finite & ((size > high) | ((size < low) & (size > 0)))):
-            raise ValueError(
-                f"{cls}.{f.name} must be 0 or of a magnitude between {low:g} and {high:g}, "
-                f"got {value!r}"
-            )
+        if np.any(np.isfinite(size) & (size > high)):
+            raise ValueError(f"{cls}.{f.name} must be of a magnitude below {high:g}, got {value!r}")
+        if f.name in positive and np.any((size < low) & (size > 0)):
+            raise ValueError(f"{cls}.{f.name} must be at least {low:g}, got {value!r}")
     for name in positive:
         if not np.all(np.asarray(getattr(params, name)) > 0):
             raise ValueError(f"{cls}.{name} must be > 0, got {getattr(params, name)!r}")
