@@ -75,6 +75,50 @@ def test_an_interrupted_campaign_resumes_to_the_same_results(small, tmp_path):
     resumed = run_campaign(small, tmp_path / "resumed")
     pd.testing.assert_frame_equal(resumed, whole)
     assert pd.read_parquet(tmp_path / "resumed" / "results.parquet").equals(whole)
+    assert not list(chunks.glob(".*.tmp"))  # the half-written chunk is gone
+
+
+def test_resuming_skips_finished_chunks(small, tmp_path, monkeypatch):
+    """A spy on the chunk runner: the second run of a finished campaign runs no chunk."""
+    from compliant.campaign import runner
+
+    run_campaign(small, tmp_path)
+    calls = []
+    real = runner.run_chunk
+    monkeypatch.setattr(runner, "run_chunk", lambda c, runs: calls.append(runs) or real(c, runs))
+    (tmp_path / "chunks" / "01-00000.parquet").unlink()
+    run_campaign(small, tmp_path)
+    assert [r[0]["run"] for r in calls] == [4]  # only the removed chunk (MRAC, runs 4-6)
+
+
+@pytest.mark.parametrize(
+    "change",
+    [
+        lambda text: text.replace("log = [10.0, 1000.0, 4]", "log = [20.0, 1000.0, 4]"),
+        lambda text: text.replace(
+            'set = ["environment.changes=[]"]\n[[controllers]]',
+            'set = ["environment.changes=[]", "controller.k_i=0.3"]\n[[controllers]]',
+        ),
+        lambda text: text.replace('name = "adaptive PI"', 'name = "another"'),
+    ],
+    ids=["axis range", "gain", "another campaign"],
+)
+def test_a_changed_campaign_never_reuses_old_chunks(tmp_path, change):
+    first, second = tmp_path / "first.toml", tmp_path / "second.toml"
+    first.write_text(SMALL)
+    second.write_text(change(SMALL))
+    assert second.read_text() != SMALL
+    run_campaign(load_campaign(str(first)), tmp_path / "out")
+    with pytest.raises(ScenarioError, match="holds results of another campaign"):
+        run_campaign(load_campaign(str(second)), tmp_path / "out")
+    fresh = run_campaign(load_campaign(str(second)), tmp_path / "fresh")
+    assert len(fresh) == 8
+
+
+def test_a_directory_in_a_chunks_place_is_refused(small, tmp_path):
+    (tmp_path / "chunks" / "00-00000.parquet").mkdir(parents=True)
+    with pytest.raises(ScenarioError, match="not a file"):
+        run_campaign(small, tmp_path)
 
 
 DASK_NOISE = pytest.mark.filterwarnings(

@@ -3,19 +3,27 @@
 A chunk is a slice of one controller's runs, stepped together by
 :func:`compliant.sim.batch.simulate_batch`. Each finished chunk is written to
 ``DIR/chunks/<id>.parquet`` under a temporary name and renamed, so a half-written chunk is
-never taken for a finished one; started again with the same ``DIR``, a campaign runs only
-the chunks that are missing. ``DIR/results.parquet`` is then all chunks in run order.
+never taken for a finished one, and it carries the identity of what produced it
+(:func:`chunk_identity`). Started again with the same ``DIR``, a campaign runs only the
+chunks that are missing; a chunk of another identity (another campaign, or this one
+changed) is refused, never reused. ``DIR/results.parquet`` is then all chunks in run
+order.
 """
 
 from __future__ import annotations
 
+import hashlib
+import json
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pandas as pd
+import pyarrow as pa
+import pyarrow.parquet as pq
 
+from .. import __version__
 from ..control.adaptive_compliance import TargetModel
 from ..control.registry import COMPENSATORS
 from ..models import ForceSensor, ServoAxis, Surface
@@ -126,8 +134,43 @@ def run_chunk(campaign: Campaign, runs: list[dict[str, Any]]) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
-def _write_parquet(frame: pd.DataFrame, path: Path) -> None:
-    write_atomic(path, lambda tmp: frame.to_parquet(tmp, index=False), suffix=".tmp")
+IDENTITY_KEY = b"compliant.chunk"
+
+
+def chunk_identity(base: Scenario, runs: list[dict[str, Any]]) -> str:
+    """What produced a chunk: the package version, its controller's ``base`` scenario as
+    data (built-in or file, with the campaign's overrides) and its runs' points. A chunk
+    on disk whose identity differs is another campaign's, or this one's before a change."""
+    content = {"version": __version__, "scenario": base.data, "runs": runs}
+    text = json.dumps(content, sort_keys=True, default=repr)
+    return hashlib.sha256(text.encode()).hexdigest()
+
+
+def _write_parquet(frame: pd.DataFrame, path: Path, identity: str | None = None) -> None:
+    table = pa.Table.from_pandas(frame, preserve_index=False)
+    if identity is not None:
+        table = table.replace_schema_metadata(
+            {**(table.schema.metadata or {}), IDENTITY_KEY: identity.encode()}
+        )
+    write_atomic(path, lambda tmp: pq.write_table(table, tmp), suffix=".tmp")
+
+
+def _finished(path: Path, identity: str) -> bool:
+    """Whether ``path`` is this chunk, finished; a chunk of other content is refused."""
+    if not path.exists():
+        return False
+    if not path.is_file():
+        raise ScenarioError(f"{path}: a chunk's place holds something that is not a file")
+    try:
+        stored = (pq.read_schema(path).metadata or {}).get(IDENTITY_KEY)
+    except (OSError, pa.ArrowInvalid):
+        raise ScenarioError(f"{path}: not a readable chunk; remove it to run it again") from None
+    if stored != identity.encode():
+        raise ScenarioError(
+            f"{path.parent.parent}: holds results of another campaign, or of this one before "
+            f"a change (chunk {path.stem} differs): use a new --out, or remove the folder"
+        )
+    return True
 
 
 def run_campaign(
@@ -144,14 +187,21 @@ def run_campaign(
     out = Path(out)
     folder = out / "chunks"
     folder.mkdir(parents=True, exist_ok=True)
+    for leftover in folder.glob(".*.tmp"):  # a chunk being written when a run was killed
+        leftover.unlink()
+    chunks = chunks_of(campaign)
+    bases = {c.name: campaign.base(c.name) for c in campaign.controllers}
+    identities = {
+        cid: chunk_identity(bases[runs[0]["controller"]], runs) for cid, runs in chunks.items()
+    }
     todo = {
         cid: runs
-        for cid, runs in chunks_of(campaign).items()
-        if not (folder / f"{cid}.parquet").exists()
+        for cid, runs in chunks.items()
+        if not _finished(folder / f"{cid}.parquet", identities[cid])
     }
 
     def done(cid: str, frame: pd.DataFrame) -> None:
-        _write_parquet(frame, folder / f"{cid}.parquet")
+        _write_parquet(frame, folder / f"{cid}.parquet", identities[cid])
         if on_chunk is not None:
             on_chunk(cid)
 
@@ -177,7 +227,7 @@ def run_campaign(
     else:
         for cid, runs in todo.items():
             done(cid, run_chunk(campaign, runs))
-    frames = [pd.read_parquet(folder / f"{cid}.parquet") for cid in sorted(chunks_of(campaign))]
+    frames = [pd.read_parquet(folder / f"{cid}.parquet") for cid in sorted(chunks)]
     results = pd.concat(frames, ignore_index=True).sort_values("run", ignore_index=True)
     _write_parquet(results, out / "results.parquet")
     return results
