@@ -80,7 +80,8 @@ def run_command(scenario: str, out: Path, overrides: tuple[str, ...], plot: bool
     cases = run_cases(loaded)
     key = loaded.sweep[0] if loaded.sweep else None
     write_cases(folder, cases, key)
-    write_json(folder / "summary.json", summarize(loaded, cases))
+    summary = summarize(loaded, cases)
+    write_json(folder / "summary.json", summary)
     if plot:
         for case in cases:
             suffix = "" if key is None else f"-{key.split('.')[-1]}={case.value:g}"
@@ -92,6 +93,23 @@ def run_command(scenario: str, out: Path, overrides: tuple[str, ...], plot: bool
                 draw = functools.partial(plot_proximity, case.result, title=title, margin=margin)
                 write_atomic(folder / f"proximity{suffix}.png", draw)
     click.echo(f"wrote {folder}/timeseries.csv and summary.json")
+    verdicts = [summary["verdict"]] if key is None else [c["verdict"] for c in summary["cases"]]
+    for case, v in zip(cases, verdicts, strict=True):
+        label = "" if key is None else f"{key} = {case.value}: "
+        click.echo(f"verdict: {label}{_verdict_line(v)}")
+    if not all(v["ok"] for v in verdicts):
+        sys.exit(1)
+
+
+def _verdict_line(v: dict[str, Any]) -> str:
+    """One line for a run's verdict (the criteria are in summary.json)."""
+    if not v["sane"]:
+        return "NONSENSICAL: " + "; ".join(p for p in v["problems"] if "nonsensical" in p)
+    if v["faulted"]:
+        return "stopped by the supervisor" + ("" if v["stable"] else " (unstable before it)")
+    if v["stable"] is None:
+        return "undecided: the run ends in a transient (run it longer)"
+    return "stable" if v["stable"] else "UNSTABLE (the force oscillates, diverges or is lost)"
 
 
 @cli.command("campaign")

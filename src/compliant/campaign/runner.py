@@ -30,7 +30,7 @@ from ..models import ForceSensor, ServoAxis, Surface
 from ..report.outputs import write_atomic
 from ..scenarios import Scenario, ScenarioError, signals, with_values
 from ..sim.batch import simulate_batch, stack_params
-from .metrics import metrics
+from ..sim.metrics import metrics
 from .spec import Campaign
 
 __all__ = ["chunks_of", "run_campaign", "run_chunk"]

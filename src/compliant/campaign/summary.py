@@ -7,7 +7,7 @@ from typing import Any
 
 import pandas as pd
 
-from .metrics import STABILITY_CRITERION
+from ..sim.metrics import STABILITY_CRITERION
 from .spec import Campaign
 
 __all__ = ["summarize"]

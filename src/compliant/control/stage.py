@@ -19,8 +19,10 @@ it, and a loop takes it from here.
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
+from .._numeric import NonFiniteInputError
 from .base import Compensator
 from .supervisor import Fault, Supervisor, SupervisorParams
 
@@ -104,7 +106,8 @@ class ControlStage:
         ``v``: the measured velocity along the axis; ``x_e``: where the surface is, as far
         as the loop knows (the nominal surface); ``counter``: the sample counter of the
         measurement, if the source has one (a stale counter is a supervisor fault).
-        Floats, or arrays of independent loops (unsupervised).
+        Floats, or arrays of independent loops (unsupervised). A reference that is not
+        finite (the loop's own, not a measurement) raises :class:`NonFiniteInputError`.
         """
         kind = self._kind
         if kind == 0:
@@ -114,10 +117,21 @@ class ControlStage:
         elif kind == 2:
             args = (F,)
         else:
-            args = (F, x_r - x_e)
+            args = (F, _difference(x_r, x_e))
         x_f = self._step(*args) if self.supervisor is None else self._step(*args, counter=counter)
         self.x_f = x_f
-        return x_r + x_f if self._admittance else x_r - x_f
+        x_c = x_r + x_f if self._admittance else x_r - x_f
+        if isinstance(x_c, float) and x_c - x_c != 0.0:  # the reference itself is not finite
+            raise NonFiniteInputError(f"reference x_r = {x_r!r:.40}: the command is not finite")
+        return x_c
+
+
+def _difference(x_r: Any, x_e: Any) -> Any:
+    """``x_r - x_e`` (the reference penetration); inf for integers beyond a float's range."""
+    try:
+        return x_r - x_e
+    except OverflowError:
+        return math.inf
 
 
 def as_stage(controller: ControlStage | Compensator) -> ControlStage:

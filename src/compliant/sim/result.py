@@ -8,6 +8,8 @@ from typing import Any
 
 import numpy as np
 
+from .metrics import verdict
+
 __all__ = ["Result"]
 
 
@@ -98,4 +100,6 @@ class Result:
         }
         if gains:
             out["gains"] = gains
+        out["verdict"] = verdict(c, self.meta)
+        out["stable"] = out["verdict"]["stable"]
         return out

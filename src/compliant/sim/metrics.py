@@ -1,0 +1,138 @@
+"""Figures of merit of one run: stability, rise, settling, overshoot, steady error, IAE;
+and the verdict every run's summary carries (stable, physically sane, faulted)."""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+__all__ = ["SANITY_CRITERION", "STABILITY_CRITERION", "judge", "metrics", "verdict"]
+
+STABILITY_CRITERION = (
+    "unstable if a signal is non-finite, if |F| exceeds 10 times the largest target, if the "
+    "force is 0 (contact lost) at any sample of the last 20% of the run while the target is "
+    "positive, or if the peak-to-peak of F - F_target over the last 20% is above 5% of the "
+    "final target and more than 0.95 times that over the 20% before it, and the error "
+    "crosses its mean there at least 3 times (an oscillation that grows or persists; a "
+    "steady offset is not one). An error that grows without oscillating there is "
+    "undecided (a transient still under way, or a slow drift), which a campaign does not "
+    "count as stable"
+)
+
+SANITY_CRITERION = (
+    "nonsensical if the tool's position ever differs from its command by more than 100 "
+    "times the whole range the command, the reference and the start span (a servo left "
+    "far behind: a model or numbers out of their range), or if the force is negative "
+    "(a surface only pushes)"
+)
+
+
+def judge(F: np.ndarray, F_target: np.ndarray, *, contact: bool = True) -> bool | None:
+    """``STABILITY_CRITERION``: True, False, or None where the error neither settles nor
+    oscillates in the judged window (a transient still under way, or a slow drift: the
+    run is too short to tell). A campaign counts only True as stable."""
+    n = len(F)
+    target = float(F_target[-1])
+    if not np.all(np.isfinite(F)) or np.max(np.abs(F)) > 10 * max(np.max(np.abs(F_target)), 1e-12):
+        return False
+    tail, before = slice(int(0.8 * n), n), slice(int(0.6 * n), int(0.8 * n))
+    if contact and target > 0 and bool(np.any(F[tail] <= 0.0)):
+        return False  # contact lost
+    error = F - F_target
+    late = np.ptp(error[tail])  # the oscillation's size, not a steady offset
+    if not (late > 0.05 * abs(target) and late > 0.95 * np.ptp(error[before])):
+        return True
+    centred = error[tail] - np.mean(error[tail])
+    crossings = int(np.count_nonzero(np.diff(np.signbit(centred))))
+    return False if crossings >= 3 else None
+
+
+def metrics(
+    t: np.ndarray, F: np.ndarray, F_target: np.ndarray, *, contact: bool = True
+) -> dict[str, Any]:
+    """The metrics of one run (``STABILITY_CRITERION`` states the stability test).
+
+    ``contact=False`` for a force that may rightly vanish (collision avoidance: no
+    object near): then a zero force at the end is no loss of contact.
+
+    Rise time: 10% to 90% of the final target; settling: the last time ``F`` leaves the
+    2% band of the final target (``inf`` if it is outside at the end); overshoot: the
+    largest excess over the final target, in % of it; steady error: mean ``F - F_target``
+    over the last 10%; IAE: the integral of ``|F - F_target|``.
+    """
+    n = len(t)
+    target = float(F_target[-1])
+    out: dict[str, Any] = {}
+    finite = bool(np.all(np.isfinite(F)))
+    error = F - F_target
+    out["stable"] = judge(F, F_target, contact=contact) is True
+    if not finite:
+        return {
+            **out,
+            "rise_time": math.nan,
+            "settling_time": math.nan,
+            "overshoot": math.nan,
+            "steady_state_error": math.nan,
+            "peak_force": math.nan,
+            "iae": math.nan,
+        }
+    above10 = np.flatnonzero(0.1 * target <= F)
+    above90 = np.flatnonzero(0.9 * target <= F)
+    out["rise_time"] = (
+        float(t[above90[0]] - t[above10[0]]) if len(above10) and len(above90) else math.inf
+    )
+    outside = np.flatnonzero(np.abs(F - target) > 0.02 * abs(target))
+    if not len(outside):
+        out["settling_time"] = 0.0
+    elif outside[-1] == n - 1:
+        out["settling_time"] = math.inf
+    else:
+        out["settling_time"] = float(t[outside[-1] + 1])
+    out["overshoot"] = (
+        float(max(0.0, (np.max(F) - target) / abs(target) * 100.0)) if target else 0.0
+    )
+    out["steady_state_error"] = float(np.mean(error[int(0.9 * n) :]))
+    out["peak_force"] = float(np.max(F))
+    out["iae"] = float(np.sum(np.abs(error[1:]) + np.abs(error[:-1])) * (t[1] - t[0]) / 2)
+    return out
+
+
+def verdict(columns: dict[str, np.ndarray], meta: dict[str, Any]) -> dict[str, Any]:
+    """The verdict of one recorded run: ``stable`` (``STABILITY_CRITERION`` on ``F``
+    against ``F_target``; ``None``, undecided, where the criterion would flag a target
+    that is still changing at the end of the run), ``sane`` (``SANITY_CRITERION``),
+    ``faulted`` (the supervisor stopped the compensator), and ``ok``: sane, and not
+    unstable unless the supervisor stopped it. ``problems`` says what is wrong."""
+    t, F, x, x_c = columns["t"], columns["F"], columns["x"], columns["x_c"]
+    target = columns["F_target"]
+    contact = meta.get("proximity") != "avoid"
+    stable = judge(F, target, contact=contact)
+    judged = target[int(0.6 * len(t)) :]
+    if stable is False and np.ptp(judged) > 0.05 * max(abs(float(target[-1])), 1e-12):
+        stable = None  # the target still moves where the criterion looks: no verdict
+    problems = [] if stable is not False else [f"unstable: {STABILITY_CRITERION}"]
+    if stable is None:
+        problems.append("undecided: the run ends in a transient (or the target still moves)")
+    reach = float(np.ptp(np.concatenate([x_c, columns["x_r"], x[:1]])))
+    far = float(np.max(np.abs(x - x_c)))
+    sane = bool(np.all(np.isfinite(x))) and far <= 100.0 * max(reach, 1e-12)
+    if not sane:
+        problems.append(
+            f"nonsensical: the tool was {far:.3g} from its command, which spans {reach:.3g} "
+            f"(a model or numbers out of their range)"
+        )
+    if np.any(F < 0.0):
+        sane = False
+        problems.append(f"nonsensical: a negative contact force ({float(np.min(F)):.3g})")
+    faulted = bool(meta.get("faults"))
+    return {
+        "stable": stable,
+        "sane": sane,
+        "faulted": faulted,
+        "ok": sane and (stable is not False or faulted),
+        "problems": problems,
+        "stability_criterion": STABILITY_CRITERION,
+        "sanity_criterion": SANITY_CRITERION,
+    }
