@@ -3,6 +3,7 @@
 import json
 import math
 
+import numpy as np
 import pytest
 from click.testing import CliRunner
 from hypothesis import given, settings
@@ -145,3 +146,339 @@ def test_extreme_parameters_are_refused_or_give_finite_commands(name, value):
         for i in range(200):
             args = {"F_r": 10.0, "F": 5.0 + 0.05 * i, "v": 0.1, "x_r": 0.2}
             assert math.isfinite(law.step(*(args[n] for n in law.inputs)))
+
+
+# -- hostile and careless input: exit 2, one line naming what is wrong ------------------
+
+NESTED = "a = " + "[" * 5000 + "]" * 5000
+CAMPAIGN = """
+name = "c"
+duration = 1.0
+{extra}
+[axes."environment.k_en"]
+values = [100.0]
+[[controllers]]
+name = "pi"
+scenario = "paper-6.1"
+"""
+
+
+def _file(tmp_path, name, text, encoding="utf-8"):
+    path = tmp_path / name
+    path.write_bytes(text.encode(encoding))
+    return str(path)
+
+
+HOSTILE_CLI = [
+    # (id, args builder, message)
+    (
+        "nested TOML",
+        lambda p: ["run", _file(p, "n.toml", NESTED), "--out", p / "o"],
+        "nested too deeply",
+    ),
+    (
+        "400-digit number",
+        lambda p: ["run", "paper-6.1", "--out", p / "o", "--set", "controller.k_i=" + "9" * 400],
+        "controller.k_i",
+    ),
+    (
+        "5000-digit --set",
+        lambda p: ["run", "paper-6.1", "--out", p / "o", "--set", "controller.k_i=" + "9" * 5000],
+        "controller.k_i",
+    ),
+    (
+        "not UTF-8",
+        lambda p: ["run", _file(p, "latin.toml", 'name = "é"', "latin-1"), "--out", p / "o"],
+        "latin.toml: not UTF-8",
+    ),
+    (
+        "design = 5",
+        lambda p: [
+            "campaign",
+            _file(p, "c.toml", CAMPAIGN.format(extra="design = 5")),
+            "--out",
+            p / "o",
+        ],
+        "design: expected a table",
+    ),
+    (
+        "design.seed",
+        lambda p: [
+            "campaign",
+            _file(p, "c.toml", CAMPAIGN.format(extra='[design]\nseed = "x"')),
+            "--out",
+            p / "o",
+        ],
+        "design.seed",
+    ),
+    (
+        "controllers = 5",
+        lambda p: [
+            "campaign",
+            _file(
+                p, "c.toml", "name='c'\ncontrollers = 5\n[axes.\"environment.k_en\"]\nvalues=[1.0]"
+            ),
+            "--out",
+            p / "o",
+        ],
+        "controllers: expected",
+    ),
+    (
+        "chunk_size = true",
+        lambda p: [
+            "campaign",
+            _file(p, "c.toml", CAMPAIGN.format(extra="chunk_size = true")),
+            "--out",
+            p / "o",
+        ],
+        "chunk_size",
+    ),
+    (
+        "campaign duration = true",
+        lambda p: [
+            "campaign",
+            _file(
+                p, "c.toml", CAMPAIGN.replace("duration = 1.0", "duration = true").format(extra="")
+            ),
+            "--out",
+            p / "o",
+        ],
+        "duration",
+    ),
+    (
+        "gain bound on __class__",
+        lambda p: [
+            "run",
+            "fault-stiffness-jump",
+            "--out",
+            p / "o",
+            "--set",
+            "supervisor.gain_bounds=[['__class__', 0, 1]]",
+        ],
+        "not an adapted gain",
+    ),
+    (
+        "gain bound on the counter",
+        lambda p: [
+            "run",
+            "fault-stiffness-jump",
+            "--out",
+            p / "o",
+            "--set",
+            "supervisor.gain_bounds=[['steps', 0, 1]]",
+        ],
+        "not an adapted gain",
+    ),
+    (
+        "supervisor = 5",
+        lambda p: ["run", "paper-6.1", "--out", p / "o", "--set", "supervisor=5"],
+        "supervisor: expected a table",
+    ),
+    (
+        "supervisor = false",
+        lambda p: ["run", "paper-6.1", "--out", p / "o", "--set", "supervisor=false"],
+        "supervisor: expected a table",
+    ),
+    (
+        "supervisor = on",
+        lambda p: ["run", "paper-6.1", "--out", p / "o", "--set", 'supervisor="on"'],
+        "supervisor: expected a table",
+    ),
+    (
+        "supervisor = []",
+        lambda p: ["run", "paper-6.1", "--out", p / "o", "--set", "supervisor=[]"],
+        "supervisor: expected a table",
+    ),
+    (
+        "scenario duration = true",
+        lambda p: ["run", "paper-6.1", "--out", p / "o", "--set", "duration=true"],
+        "duration: expected a number",
+    ),
+    ("--out empty", lambda p: ["run", "paper-6.1", "--out", ""], "'--out': give a folder"),
+    (
+        "--scheduler empty",
+        lambda p: [
+            "campaign",
+            _file(p, "c.toml", CAMPAIGN.format(extra="")),
+            "--out",
+            p / "o",
+            "--scheduler",
+            "",
+        ],
+        "--scheduler: give",
+    ),
+    (
+        "--scheduler inproc",
+        lambda p: [
+            "campaign",
+            _file(p, "c.toml", CAMPAIGN.format(extra="")),
+            "--out",
+            p / "o",
+            "--scheduler",
+            "inproc://nope",
+        ],
+        "no Dask scheduler there",
+    ),
+    (
+        "dt = 1e-7",
+        lambda p: ["run", "paper-6.1", "--out", p / "o", "--set", "dt=1e-9"],
+        "GiB of memory",
+    ),
+    (
+        "duration = 1e9",
+        lambda p: ["run", "paper-6.1", "--out", p / "o", "--set", "duration=1e9"],
+        "GiB of memory",
+    ),
+    (
+        "dt = 1e-12",
+        lambda p: ["run", "paper-6.1", "--out", p / "o", "--set", "dt=1e-12"],
+        "GiB of memory",
+    ),
+    (
+        "analyze --delay 1000000",
+        lambda p: ["analyze", "paper-6.1", "--delay", "1000000"],
+        "delay: at most",
+    ),
+    (
+        "analyze k_en = 1e300",
+        lambda p: ["analyze", "paper-6.1", "--set", "environment.k_en=1e300"],
+        "environment",
+    ),
+    ("analyze proximity", lambda p: ["analyze", "proximity-avoid"], "no contact surface"),
+    (
+        "analyze --plot FILE",
+        lambda p: ["analyze", "paper-6.1", "--plot", _file(p, "f.txt", "x")],
+        "--plot",
+    ),
+    (
+        "jump_ratio alone",
+        lambda p: ["run", "paper-6.1", "--out", p / "o", "--set", "environment.jump_ratio=10.0"],
+        "jump_time",
+    ),
+    (
+        "target on MRAC",
+        lambda p: ["run", "paper-6.2", "--out", p / "o", "--set", "target={tau_m=0.2, k_m=50.0}"],
+        "own target model",
+    ),
+    (
+        "unquoted sweep key",
+        lambda p: [
+            "run",
+            "paper-6.1",
+            "--out",
+            p / "o",
+            "--set",
+            "sweep={environment={k_en=[1.0, 2.0]}}",
+        ],
+        "dotted key in quotes",
+    ),
+    (
+        "missing controller fields",
+        lambda p: [
+            "run",
+            "paper-6.1",
+            "--out",
+            p / "o",
+            "--set",
+            "controller={type='adaptive-pid'}",
+        ],
+        "controller: missing alpha1",
+    ),
+    (
+        "SI arm",
+        lambda p: ["run", "paper-6.1-arm", "--out", p / "o", "--set", "units='m, s, N'"],
+        "arm scenarios run in inch",
+    ),
+    (
+        "unknown units",
+        lambda p: ["run", "paper-6.1", "--out", p / "o", "--set", "units='furlong'"],
+        "units",
+    ),
+    ("closed-loop identify", lambda p: ["identify", _closed_loop_csv(p)], "closed-loop run"),
+]
+
+
+def _closed_loop_csv(path):
+    scenario = load("paper-6.1", ["duration=1.0"])
+    run(scenario).to_csv(path / "closed.csv")
+    return str(path / "closed.csv")
+
+
+@pytest.mark.parametrize(
+    ("args", "message"), [(a, m) for _, a, m in HOSTILE_CLI], ids=[i for i, _, _ in HOSTILE_CLI]
+)
+def test_bad_input_exits_2_with_one_line_naming_it(tmp_path, capsys, args, message):
+    """The console entry point in process (``compliant ...``), its stderr captured."""
+    from compliant.cli import main
+
+    argv = [str(a) for a in args(tmp_path)]
+    capsys.readouterr()
+    with pytest.raises(SystemExit) as exit_:
+        main(argv)
+    stderr = capsys.readouterr().err
+    lines = stderr.strip().splitlines()
+    assert exit_.value.code == 2, stderr[-2000:]
+    assert len(lines) == 1 and message in lines[0], stderr[-2000:]
+    assert not (tmp_path / "o").exists()  # nothing half-made
+
+
+def test_a_server_that_is_not_a_scheduler_fails_within_seconds(monkeypatch):
+    """An HTTP server where a Dask scheduler should be: one line, within the connect limit."""
+    import http.server
+    import threading
+    import time
+
+    from compliant.campaign import runner
+
+    monkeypatch.setattr(runner, "CONNECT_SECONDS", 2.0)
+
+    class Quiet(http.server.BaseHTTPRequestHandler):
+        def log_message(self, *args):  # the 400 it answers Dask with is expected
+            pass
+
+    server = http.server.ThreadingHTTPServer(("127.0.0.1", 0), Quiet)
+    server.daemon_threads = True
+    threading.Thread(target=server.serve_forever, daemon=True).start()
+    start = time.monotonic()
+    with pytest.raises(ValueError, match="no Dask scheduler there"):
+        runner._connect(f"tcp://127.0.0.1:{server.server_address[1]}")
+    assert time.monotonic() - start < 2.0 + 3.0
+    server.shutdown()
+
+
+def test_files_are_written_with_the_umask_not_0600(tmp_path):
+    import os
+    import stat
+
+    result = invoke("run", "paper-6.1", "--out", tmp_path, "--no-plot", "--set", "duration=2.0")
+    assert result.exit_code == 0, result.output
+    mode = stat.S_IMODE(os.stat(tmp_path / "summary.json").st_mode)
+    mask = os.umask(0)
+    os.umask(mask)
+    assert mode == 0o666 & ~mask
+
+
+def test_library_errors_are_value_or_type_errors():
+    from compliant.control import ImpedanceParams, StabilityBeta, StabilityBetaParams
+
+    for dt in (1e-308, 1e308):
+        with pytest.raises(ValueError, match=r"ImpedanceParams\.dt"):
+            ImpedanceParams(dt=dt, m=0.01, d=0.5, k=20.0)
+    beta = StabilityBeta(
+        StabilityBetaParams(**{"dt": DT, **COMPENSATORS["stability-beta"].example})
+    )
+    with pytest.raises(ValueError):
+        beta.step(-1e110)
+    pi = COMPENSATORS["pi"].build(dt=DT, **COMPENSATORS["pi"].example)
+    with pytest.raises(ValueError, match="not finite"):
+        pi.step(10**400, 1.0)
+
+
+def test_a_float32_force_is_a_measurement_and_a_wrapping_counter_is_not_stale():
+    entry = COMPENSATORS["adaptive-pi"]
+    sup = Supervisor(entry.build(dt=DT, **entry.example), SupervisorParams(x_f_max=1.0))
+    for counter in (65534, 65535, 0, 1):  # a 16-bit counter wraps
+        sup.step(10.0, np.float32(5.0), counter=counter)
+    assert not sup.faulted and sup.supervision.dropped == 0
+    sup.step(10.0, 5.0, counter=1)  # the same counter again: stale, bridged
+    assert sup.supervision.dropped == 1

@@ -39,6 +39,22 @@ def _user_errors(func: Callable[..., Any]) -> Callable[..., Any]:
     return wrapper
 
 
+class _Folder(click.ParamType):
+    """A folder to write into: a path, never the empty string (the current folder)."""
+
+    name = "folder"
+
+    def convert(self, value: Any, param: Any, ctx: Any) -> Path:
+        if isinstance(value, Path):
+            return value
+        if not str(value).strip():
+            self.fail("give a folder (an empty path would write into the current one)")
+        return Path(value)
+
+
+FOLDER = _Folder()
+
+
 @click.group()
 @click.version_option(package_name="compliant")
 def cli() -> None:
@@ -47,20 +63,45 @@ def cli() -> None:
 
 @cli.command("list")
 def list_scenarios() -> None:
-    """Show the built-in scenarios."""
+    """Show the built-in scenarios and campaigns."""
     from rich.console import Console
     from rich.table import Table
 
-    table = Table("scenario", "controller", "description")
+    from .campaign import builtin_campaigns, load_campaign
+
+    table = Table("scenario", "controller", "description", title="scenarios (compliant run)")
     for name in builtin_names():
         scenario = load(name)
         table.add_row(name, scenario.controller_type, scenario.description)
-    Console().print(table)
+    console = Console()
+    console.print(table)
+    table = Table("campaign", "runs", "description", title="campaigns (compliant campaign)")
+    for name in builtin_campaigns():
+        spec = load_campaign(name)
+        table.add_row(name, f"{len(spec.runs()):,}", spec.description)
+    console.print(table)
+
+
+@cli.command("show")
+@click.argument("name")
+@_user_errors
+def show_command(name: str) -> None:
+    """Print a built-in scenario or campaign as TOML, to copy and edit."""
+    from .campaign import builtin_campaigns
+    from .scenarios.source import builtin_text
+
+    if name in builtin_names():
+        click.echo(builtin_text(name), nl=False)
+    elif name in builtin_campaigns():
+        click.echo(builtin_text(name, "compliant.campaign"), nl=False)
+    else:
+        known = ", ".join([*builtin_names(), *builtin_campaigns()])
+        raise ScenarioError(f"show: no built-in scenario or campaign {name!r} (one of {known})")
 
 
 @cli.command("run")
 @click.argument("scenario")
-@click.option("--out", "out", required=True, type=click.Path(path_type=Path), help="Output folder.")
+@click.option("--out", "out", required=True, type=FOLDER, help="Output folder.")
 @click.option(
     "--set",
     "overrides",
@@ -76,8 +117,9 @@ def run_command(scenario: str, out: Path, overrides: tuple[str, ...], plot: bool
     from .report.outputs import prepare_out, write_atomic, write_cases, write_json
 
     loaded = load(scenario, overrides)
-    folder = prepare_out(out)
+    prepare_out(out, create=False)  # a bad --out is refused before the run
     cases = run_cases(loaded)
+    folder = prepare_out(out)
     key = loaded.sweep[0] if loaded.sweep else None
     write_cases(folder, cases, key)
     summary = summarize(loaded, cases)
@@ -114,7 +156,7 @@ def _verdict_line(v: dict[str, Any]) -> str:
 
 @cli.command("campaign")
 @click.argument("campaign")
-@click.option("--out", "out", required=True, type=click.Path(path_type=Path), help="Output folder.")
+@click.option("--out", "out", required=True, type=FOLDER, help="Output folder.")
 @click.option(
     "--workers", type=int, default=None, help="Run on a local Dask cluster of N processes."
 )
@@ -133,7 +175,7 @@ def campaign_command(campaign: str, out: Path, workers: int | None, scheduler: s
     if workers is not None and workers < 1:
         raise ValueError(f"--workers must be >= 1, got {workers}")
     spec = load_campaign(campaign)
-    folder = prepare_out(out)
+    folder = prepare_out(out, create=False)
     total = len(chunks_of(spec))
     with Progress(transient=True) as progress:
         task = progress.add_task(f"{spec.name}: chunks", total=total)
@@ -168,7 +210,7 @@ def campaign_command(campaign: str, out: Path, workers: int | None, scheduler: s
     "out",
     default="out/reproduce",
     show_default=True,
-    type=click.Path(path_type=Path),
+    type=FOLDER,
     help="Output folder.",
 )
 @_user_errors
@@ -219,7 +261,7 @@ def reproduce_command(out: Path) -> None:
 @click.option(
     "--plot",
     "plot_dir",
-    type=click.Path(path_type=Path),
+    type=FOLDER,
     default=None,
     help="Write rlocus.png and sampled-limit.png to this folder.",
 )
@@ -253,9 +295,8 @@ def analyze_command(
         from .report.outputs import prepare_out
 
         K = linearise(params, axis, k_e)
-        write_analysis_figures(
-            prepare_out(plot_dir), loaded.name, axis, K, delay=delay, rigid=rigid
-        )
+        folder = prepare_out(plot_dir, "--plot")
+        write_analysis_figures(folder, loaded.name, axis, K, delay=delay, rigid=rigid)
 
 
 def _print_summary(summary: dict[str, Any]) -> None:
@@ -360,6 +401,11 @@ def identify_command(
                 f"{csv_path}: give --x-r, or columns x_r and x to read the step from"
             )
         x_r = float(data["x_r"][0] - data["x"][0])
+    if "x_f" in data and float(abs(data["x_f"]).max()) > 0.0:
+        raise AnalysisError(
+            f"{csv_path}: x_f is not zero (max |x_f| = {float(abs(data['x_f']).max()):.3g}): "
+            "a closed-loop run; identify needs an open-loop step (x_f = 0)"
+        )
     fit = identify_step(data["t"], data[name], x_r, k_e=k_e)
     report = design_from_step(fit, k_range, k_m=k_m, period=period)
     if as_json:
@@ -387,16 +433,21 @@ def identify_command(
         click.echo(f"compliance: beta = {report['compliance']['beta']:.5g} for k_m = {k_m:g} (47)")
 
 
-def main() -> None:
+def main(args: list[str] | None = None) -> None:
     """Console-script entry point: usage errors are one line and exit 2 too."""
-    try:
-        cli.main(standalone_mode=False)
-    except click.exceptions.Abort:
-        click.echo("aborted", err=True)
-        sys.exit(1)
-    except click.ClickException as exc:
-        click.echo(f"error: {exc.format_message()}", err=True)
-        sys.exit(exc.exit_code)
+    import warnings
+
+    with warnings.catch_warnings():
+        # a diverging loop is judged by its verdict, not by numpy's overflow warnings
+        warnings.simplefilter("ignore", category=RuntimeWarning)
+        try:
+            cli.main(args, standalone_mode=False)
+        except click.exceptions.Abort:
+            click.echo("aborted", err=True)
+            sys.exit(1)
+        except click.ClickException as exc:
+            click.echo(f"error: {exc.format_message()}", err=True)
+            sys.exit(exc.exit_code)
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -38,6 +38,10 @@ __all__ = [
 ]
 
 
+#: The most samples of delay the sampled loop's matrix is built for.
+MAX_DELAY = 2000
+
+
 def linearise(params: Any, axis: ServoAxisParams, k_e: float) -> Linearisation:
     """The compensator of ``params`` as a constant-gain transfer function.
 
@@ -62,8 +66,8 @@ def contact_polynomials(
 
 
 def _check_k_e(k_e: float) -> None:
-    if not (math.isfinite(k_e) and k_e > 0):
-        raise AnalysisError(f"k_e must be finite and > 0, got {k_e!r}")
+    if not (math.isfinite(k_e) and 0 < k_e <= 1e12):
+        raise AnalysisError(f"k_e must be finite, > 0 and at most 1e12, got {k_e!r}")
 
 
 def characteristic(
@@ -114,6 +118,11 @@ def sampled_loop_matrix(
         raise AnalysisError(f"period must be finite and > 0, got {period!r}")
     if not (isinstance(delay, int) and delay >= 0):
         raise AnalysisError(f"delay must be an integer >= 0, got {delay!r}")
+    if delay > MAX_DELAY:
+        raise AnalysisError(
+            f"delay: at most {MAX_DELAY} samples (the loop's matrix grows with its square), "
+            f"got {delay}"
+        )
     b_prime = axis.b if rigid else axis.b_prime(k_e)
     plant = (
         np.array([[0.0, 1.0], [-b_prime, -axis.a]]),

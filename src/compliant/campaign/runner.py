@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import threading
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -24,6 +25,7 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 
 from .. import __version__
+from .._memory import require_memory
 from ..control.adaptive_compliance import TargetModel
 from ..control.registry import COMPENSATORS
 from ..models import ForceSensor, ServoAxis, Surface
@@ -135,6 +137,8 @@ def run_chunk(campaign: Campaign, runs: list[dict[str, Any]]) -> pd.DataFrame:
 
 
 IDENTITY_KEY = b"compliant.chunk"
+#: What one loop-sample of a chunk costs in the batch engine (its inputs and records).
+BYTES_PER_LOOP_SAMPLE = 8 * 24
 
 
 def chunk_identity(base: Scenario, runs: list[dict[str, Any]]) -> str:
@@ -173,6 +177,31 @@ def _finished(path: Path, identity: str) -> bool:
     return True
 
 
+CONNECT_SECONDS = 10.0
+
+
+def _connect(address: str) -> Any:
+    """A Dask client of the scheduler at ``address``, or ``ValueError`` in one line within
+    ``CONNECT_SECONDS`` (Dask itself may wait forever on a server that is not one)."""
+    from dask.distributed import Client
+
+    result: dict[str, Any] = {}
+
+    def connect() -> None:
+        try:
+            result["client"] = Client(address, timeout=f"{CONNECT_SECONDS}s")
+        except BaseException as exc:  # reported below, in the caller's thread
+            result["error"] = exc
+
+    thread = threading.Thread(target=connect, daemon=True)
+    thread.start()
+    thread.join(CONNECT_SECONDS + 2.0)
+    if "client" in result:
+        return result["client"]
+    why = result.get("error", f"no answer within {CONNECT_SECONDS:g} s")
+    raise ValueError(f"--scheduler {address!r}: no Dask scheduler there ({why})")
+
+
 def run_campaign(
     campaign: Campaign,
     out: str | Path,
@@ -184,16 +213,24 @@ def run_campaign(
     """Run the chunks ``out/chunks`` lacks (in process, or on Dask), then write
     ``out/results.parquet``. ``workers`` starts a local Dask cluster of that many
     processes; ``scheduler`` uses an existing one. ``on_chunk(id)`` follows progress."""
+    if scheduler is not None and not scheduler.strip():
+        raise ValueError("--scheduler: give an address (host:port), or leave it out")
+    chunks = chunks_of(campaign)
+    bases = {c.name: campaign.base(c.name) for c in campaign.controllers}
+    largest = max(len(runs) * bases[runs[0]["controller"]].samples for runs in chunks.values())
+    require_memory(
+        largest * BYTES_PER_LOOP_SAMPLE * max(1, workers or 1),
+        f"{campaign.name}: chunks of up to {largest:,} loop-samples (chunk_size x samples)",
+    )
+    identities = {
+        cid: chunk_identity(bases[runs[0]["controller"]], runs) for cid, runs in chunks.items()
+    }
+    client = _connect(scheduler) if scheduler else None  # before anything is written
     out = Path(out)
     folder = out / "chunks"
     folder.mkdir(parents=True, exist_ok=True)
     for leftover in folder.glob(".*.tmp"):  # a chunk being written when a run was killed
         leftover.unlink()
-    chunks = chunks_of(campaign)
-    bases = {c.name: campaign.base(c.name) for c in campaign.controllers}
-    identities = {
-        cid: chunk_identity(bases[runs[0]["controller"]], runs) for cid, runs in chunks.items()
-    }
     todo = {
         cid: runs
         for cid, runs in chunks.items()
@@ -205,17 +242,16 @@ def run_campaign(
         if on_chunk is not None:
             on_chunk(cid)
 
-    if todo and (workers or scheduler):
+    if todo and (workers or client):
         from dask.distributed import Client, LocalCluster, as_completed
 
-        cluster = (
-            None
-            if scheduler
-            else LocalCluster(
+        cluster = None
+        if client is None:
+            cluster = LocalCluster(
                 n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=":0"
             )
-        )
-        with Client(scheduler or cluster) as client:
+            client = Client(cluster)
+        with client:
             futures = {
                 client.submit(run_chunk, campaign, runs, pure=False): cid
                 for cid, runs in todo.items()
@@ -225,6 +261,8 @@ def run_campaign(
         if cluster is not None:
             cluster.close()
     else:
+        if client is not None:
+            client.close()
         for cid, runs in todo.items():
             done(cid, run_chunk(campaign, runs))
     frames = [pd.read_parquet(folder / f"{cid}.parquet") for cid in sorted(chunks)]

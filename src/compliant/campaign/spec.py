@@ -30,6 +30,7 @@ from typing import Any
 import numpy as np
 
 from ..scenarios import Scenario, ScenarioError, load
+from ..scenarios.coerce import show
 from ..scenarios.source import builtin_names, read
 
 CAMPAIGNS = "compliant.campaign"
@@ -94,7 +95,8 @@ def _axis_values(
     if kind not in ("log", "linear") or not isinstance(spec, list) or len(spec) != 3:
         raise ScenarioError(f"axes.{key}: expected log = [lo, hi, n] or linear = [lo, hi, n]")
     lo, hi, n = spec
-    if not (isinstance(n, int) and n >= 1 and all(isinstance(v, int | float) for v in (lo, hi))):
+    numbers = all(isinstance(v, int | float) and not isinstance(v, bool) for v in (lo, hi))
+    if not (_integer(n) and n >= 1 and numbers and all(math.isfinite(v) for v in (lo, hi))):
         raise ScenarioError(f"axes.{key}.{kind}: lo, hi must be numbers and n an integer >= 1")
     if kind == "log" and not (lo > 0 and hi > 0):
         raise ScenarioError(f"axes.{key}.log: the bounds must be > 0")
@@ -106,6 +108,10 @@ def _axis_values(
     )
 
 
+def _integer(value: Any) -> bool:
+    return isinstance(value, int) and not isinstance(value, bool)
+
+
 def load_campaign(name_or_path: str) -> Campaign:
     """A built-in campaign by name, or a campaign TOML file by path."""
     data = read(name_or_path, CAMPAIGNS, "campaign")
@@ -114,13 +120,21 @@ def load_campaign(name_or_path: str) -> Campaign:
         if key not in allowed:
             raise ScenarioError(f"{key}: unknown key (allowed: {', '.join(sorted(allowed))})")
     design = data.get("design", {})
+    if not isinstance(design, dict):
+        raise ScenarioError(f"design: expected a table (kind, samples, seed), got {show(design)}")
+    for key in design:
+        if key not in ("kind", "samples", "seed"):
+            raise ScenarioError(f"design.{key}: unknown key (allowed: kind, samples, seed)")
     kind = design.get("kind", "grid")
     if kind not in ("grid", "random"):
-        raise ScenarioError(f"design.kind: expected 'grid' or 'random', got {kind!r}")
+        raise ScenarioError(f"design.kind: expected 'grid' or 'random', got {show(kind)}")
     samples = design.get("samples", 0)
-    if kind == "random" and not (isinstance(samples, int) and samples >= 1):
+    if kind == "random" and not (_integer(samples) and samples >= 1):
         raise ScenarioError("design.samples: a random design needs an integer >= 1")
-    rng = np.random.default_rng(design.get("seed", 0))
+    seed = design.get("seed", 0)
+    if not (_integer(seed) and seed >= 0):
+        raise ScenarioError(f"design.seed: expected an integer >= 0, got {show(seed)}")
+    rng = np.random.default_rng(seed)
     axes = data.get("axes", {})
     if not isinstance(axes, dict) or not axes:
         raise ScenarioError("axes: a campaign needs at least one axis to vary")
@@ -134,10 +148,16 @@ def load_campaign(name_or_path: str) -> Campaign:
     else:
         points = [{key: v[i].item() for key, v in values.items()} for i in range(samples)]
     controllers: list[Controller] = []
-    for i, table in enumerate(data.get("controllers", [])):
+    tables = data.get("controllers", [])
+    if not isinstance(tables, list):
+        raise ScenarioError(f"controllers: expected [[controllers]] tables, got {show(tables)}")
+    for i, table in enumerate(tables):
         if not isinstance(table, dict) or "name" not in table or "scenario" not in table:
             raise ScenarioError(f"controllers[{i}]: needs a name and a scenario")
-        c = Controller(str(table["name"]), str(table["scenario"]), tuple(table.get("set", [])))
+        overrides = table.get("set", [])
+        if not (isinstance(overrides, list) and all(isinstance(o, str) for o in overrides)):
+            raise ScenarioError(f"controllers[{i}].set: expected an array of 'KEY=VALUE' strings")
+        c = Controller(str(table["name"]), str(table["scenario"]), tuple(overrides))
         if any(other.name == c.name for other in controllers):
             raise ScenarioError(f"controllers[{i}]: the name {c.name!r} is used twice")
         load(c.scenario, list(c.overrides))  # fail now, with the key, not in a worker
@@ -146,12 +166,15 @@ def load_campaign(name_or_path: str) -> Campaign:
         raise ScenarioError("controllers: a campaign needs at least one controller")
     duration = data.get("duration")
     if duration is not None and not (
-        isinstance(duration, int | float) and math.isfinite(duration) and duration > 0
+        isinstance(duration, int | float)
+        and not isinstance(duration, bool)
+        and math.isfinite(duration)
+        and duration > 0
     ):
-        raise ScenarioError(f"duration: expected a number > 0, got {duration!r}")
+        raise ScenarioError(f"duration: expected a number > 0, got {show(duration)}")
     chunk = data.get("chunk_size", 100)
-    if not (isinstance(chunk, int) and chunk >= 1):
-        raise ScenarioError(f"chunk_size: expected an integer >= 1, got {chunk!r}")
+    if not (_integer(chunk) and chunk >= 1):
+        raise ScenarioError(f"chunk_size: expected an integer >= 1, got {show(chunk)}")
     return Campaign(
         str(data.get("name", name_or_path)),
         str(data.get("description", "")),

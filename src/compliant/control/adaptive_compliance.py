@@ -198,8 +198,13 @@ class MRACParams:
 
     ``alpha_form="by-parts"`` (default) evaluates ``∫e F' dt`` by (69), which needs no
     force rate; ``"integral"`` integrates ``e F'`` with ``F'`` the derivative of ``F``
-    low-passed at ``omega_f`` rad/s (also used for ``gamma2 > 0``). The two agree while
-    ``F`` is continuous; where ``F`` jumps the by-parts form counts the jump.
+    low-passed at ``omega_f`` rad/s (also used for ``gamma2 > 0``). While ``F`` is
+    continuous the two agree only to within the filter's lag (paper-6.2, adapted part of
+    ``alpha`` at 2.4 s: -4.4e-8 by parts; +2.8e-7, -1.1e-8 and -4.0e-8 by the integral
+    form at ``omega_f`` = 100, 1000 and 10,000 rad/s). Where ``F`` jumps, the filtered rate
+    spreads the jump over about ``1/omega_f`` while ``e`` is already at its value after
+    it, so the integral form counts the jump with the error after it: about twice the
+    by-parts (midpoint) count, 2.3 times at the drop of paper-6.2 for every ``omega_f``.
     Units: ``dt`` and ``tau_m`` s, ``k_m`` lb/in, ``k_d`` s, ``k_s`` 1, ``alpha`` in s/lb,
     ``beta`` in/lb, ``omega_f`` rad/s; the rates make ``alpha`` and ``beta`` so from
     ``∫e F' dt`` and ``∫e F dt`` (lb^2 and lb^2 s).

@@ -211,7 +211,9 @@ class AdaptivePID(Compensator):
         try:
             e = F_r - F
         except OverflowError:  # an integer beyond a float's range
-            raise NonFiniteInputError(f"force error F_r - F: {F_r!r:.40} - {F!r:.40}") from None
+            raise NonFiniteInputError(
+                f"force error F_r - F is not finite: {F_r!r:.30} - {F!r:.30}"
+            ) from None
         require_finite(e, "force error F_r - F")
         s, p = self.state, self.params
         if s.steps:
@@ -332,7 +334,9 @@ class AdaptivePIDVelocity(Compensator):
         try:
             e = F_r - F
         except OverflowError:  # an integer beyond a float's range
-            raise NonFiniteInputError(f"force error F_r - F: {F_r!r:.40} - {F!r:.40}") from None
+            raise NonFiniteInputError(
+                f"force error F_r - F is not finite: {F_r!r:.30} - {F!r:.30}"
+            ) from None
         require_finite(e, "force error F_r - F")
         require_finite(v, "velocity v")
         s, p = self.state, self.params

@@ -79,6 +79,8 @@ class SurfaceParams:
             nonnegative=("c_e",),
             allow_inf=("k_sn", "jump_time"),
         )
+        if np.any(np.asarray(self.jump_ratio) != 1.0) and not np.all(np.isfinite(self.jump_time)):
+            raise ValueError("SurfaceParams.jump_ratio needs a jump_time (the jump never comes)")
         for i, change in enumerate(self.changes):
             if len(change) != 2 or not all(np.isfinite(change)) or change[1] <= 0:
                 raise ValueError(

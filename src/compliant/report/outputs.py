@@ -14,12 +14,16 @@ from ..scenarios import Case
 __all__ = ["prepare_out", "write_atomic", "write_cases", "write_json"]
 
 
-def prepare_out(out: str | Path) -> Path:
-    """Create the output folder (``ValueError`` if the path exists and is not a folder)."""
+def prepare_out(out: str | Path, option: str = "--out", *, create: bool = True) -> Path:
+    """The output folder, created unless ``create`` is false (``ValueError`` naming
+    ``option`` if the path is empty, or exists and is not a folder)."""
+    if not str(out).strip():
+        raise ValueError(f"{option}: give a folder (an empty path is the current one)")
     out = Path(out)
     if out.exists() and not out.is_dir():
-        raise ValueError(f"--out {str(out)!r} exists and is not a directory")
-    out.mkdir(parents=True, exist_ok=True)
+        raise ValueError(f"{option} {str(out)!r} exists and is not a directory")
+    if create:
+        out.mkdir(parents=True, exist_ok=True)
     return out
 
 
@@ -34,11 +38,18 @@ def write_atomic(path: Path, write: Callable[[Path], Any], *, suffix: str | None
     os.close(fd)
     try:
         write(Path(tmp))
+        os.chmod(tmp, 0o666 & ~_umask())  # as an ordinary new file, not mkstemp's 0600
         os.replace(tmp, path)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise
     return path
+
+
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
 
 
 def write_json(path: Path, data: Any) -> Path:

@@ -7,6 +7,7 @@ from typing import Any
 
 import numpy as np
 
+from .._memory import require_memory
 from ..control.adaptive_compliance import TargetModel
 from ..control.base import Compensator
 from ..control.registry import COMPENSATORS
@@ -93,8 +94,17 @@ def _probe(scenario: Scenario) -> Any:
     return WorldModelProbe(VirtualSurface(prox.object), prox.F_T)
 
 
+#: What one recorded sample costs while a run is recorded and written (bytes, generous).
+BYTES_PER_SAMPLE = {"axis": 2048, "arm": 4096}
+
+
 def run(scenario: Scenario) -> Result:
     """Simulate the scenario once (ignoring any sweep), on the axis or on the arm."""
+    plant = "axis" if scenario.arm is None else "arm"
+    require_memory(
+        scenario.samples * BYTES_PER_SAMPLE[plant],
+        f"{scenario.name}: {scenario.samples:,} samples (duration / dt)",
+    )
     compensator = build_compensator(scenario)
     sensor = ForceSensor(scenario.sensor, scenario.dt)
     sig = signals(scenario)
@@ -152,11 +162,14 @@ def run(scenario: Scenario) -> Result:
 
 
 def run_cases(scenario: Scenario) -> list[Case]:
-    """One :class:`Case` per value of the scenario's sweep, or a single case without one."""
+    """One :class:`Case` per value of the scenario's sweep, or a single case without one.
+
+    Every case is validated before the first one runs."""
     if scenario.sweep is None:
         return [Case(None, run(scenario))]
     key, values = scenario.sweep
-    return [Case(value, run(with_values(scenario, {key: value}))) for value in values]
+    cases = [(value, with_values(scenario, {key: value})) for value in values]
+    return [Case(value, run(case)) for value, case in cases]
 
 
 def summarize(scenario: Scenario, cases: list[Case]) -> dict[str, Any]:

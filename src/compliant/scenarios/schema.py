@@ -180,6 +180,8 @@ class Scenario:
 
 
 _TOP_KEYS = {"name", "description", "units", "duration", "dt"}
+#: The unit systems a scenario's ``units`` may start with: length and time (then force).
+UNIT_SYSTEMS = ("in, s", "m, s")
 _SECTIONS = {
     "axis",
     "arm",
@@ -279,12 +281,27 @@ def validate(data: dict[str, Any], where: str) -> Scenario:
                 "sweep: expected a table with exactly one dotted key and a list of values"
             )
         ((key, values),) = table.items()
+        if isinstance(values, dict):
+            raise ScenarioError(
+                f'sweep.{key}: write the dotted key in quotes, "{key}.<field>" = [values]'
+            )
         if not isinstance(values, list) or not values:
             raise ScenarioError(f"sweep.{key}: expected a non-empty array of values")
         sweep = (key, tuple(values))
     for name in ("name", "description", "units"):
         if name in data:
             coerce(data[name], str, name)
+    units = data.get("units", "")
+    if units and not units.startswith(UNIT_SYSTEMS):
+        raise ScenarioError(
+            f"units: {units!r} names no system the models know: start it with "
+            f"{' or '.join(repr(u) for u in UNIT_SYSTEMS)} (length, time), then the force unit"
+        )
+    if "arm" in data and not units.startswith("in, s"):
+        raise ScenarioError(
+            f"units: the arm scenarios run in inch, second, pound-force ('in, s, lbf'), "
+            f"got {units!r}: convert the scenario"
+        )
     return Scenario(
         name=data.get("name", where),
         description=data.get("description", ""),

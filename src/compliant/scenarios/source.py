@@ -13,7 +13,7 @@ from typing import Any
 
 from .coerce import ScenarioError
 
-__all__ = ["builtin_names", "parse_override", "read", "set_key"]
+__all__ = ["builtin_names", "builtin_text", "parse_override", "read", "set_key"]
 
 SCENARIOS = "compliant.scenarios"
 
@@ -35,11 +35,15 @@ def _parse(text: str, where: str) -> dict[str, Any]:
         raise ScenarioError(f"{where}: invalid TOML: {exc}") from None
 
 
+def builtin_text(name: str, package: str = SCENARIOS) -> str:
+    """The TOML text of the built-in ``name`` of ``package``, as shipped."""
+    return (resources.files(package) / "data" / f"{name}.toml").read_text("utf-8")
+
+
 def read(name_or_path: str, package: str = SCENARIOS, kind: str = "scenario") -> dict[str, Any]:
     """The table of a built-in (by name) or of a TOML file (by path)."""
     if name_or_path in builtin_names(package):
-        text = (resources.files(package) / "data" / f"{name_or_path}.toml").read_text("utf-8")
-        return _parse(text, f"built-in {kind} {name_or_path!r}")
+        return _parse(builtin_text(name_or_path, package), f"built-in {kind} {name_or_path!r}")
     path = Path(name_or_path)
     if not path.is_file():
         known = ", ".join(builtin_names(package))
