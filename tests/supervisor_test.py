@@ -103,6 +103,7 @@ def test_force_stop(stop):
         assert after[-1] < before - 0.9 and np.max(np.abs(np.diff(after))) <= 0.5 * DT + 1e-12
 
 
+@pytest.mark.slow
 def test_one_hour_with_one_percent_dropped_has_no_limit_violation():
     surface = Surface(SurfaceParams(x_e=0.0, k_en=100.0, c_e=10.0))
     axis = ServoAxis(load("paper-6.1").axis, surface, DT)
