@@ -2,6 +2,7 @@
 
 import json
 import math
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -149,7 +150,7 @@ def test_bad_campaigns_name_what_is_wrong(tmp_path):
 
 @pytest.mark.slow
 @DASK_NOISE
-def test_paper_uniformity_fixed_pi_limit_matches_the_analysis(tmp_path):
+def test_paper_uniformity_fixed_pi_limit_matches_the_analysis(tmp_path, same_image):
     from click.testing import CliRunner
 
     from compliant.cli import cli
@@ -171,8 +172,9 @@ def test_paper_uniformity_fixed_pi_limit_matches_the_analysis(tmp_path):
     assert not pi[pi["environment.k_en"] > 1.1 * predicted]["stable"].any()
     summary = json.loads((tmp_path / "summary.json").read_text())
     assert summary["controllers"]["fixed PI"]["first_unstable_environment.k_en"] == first
-    for name in ("metrics.png", "stability.png"):
-        assert (tmp_path / name).stat().st_size > 10_000
+    docs = Path(__file__).resolve().parents[1] / "docs" / "img"
+    for name in ("metrics.png", "stability.png"):  # docs/uniformity.md shows these
+        same_image(tmp_path / name, docs / f"uniformity-{name}")
 
 
 def test_a_period_axis_makes_chunks_of_one_period_each(tmp_path):

@@ -2,6 +2,12 @@
 
 from __future__ import annotations
 
+import os
+import platform
+
+if platform.system() == "Linux":  # before anything imports MuJoCo: render headless
+    os.environ.setdefault("MUJOCO_GL", "egl")
+
 import numpy as np
 import pytest
 from hypothesis import settings
@@ -41,3 +47,17 @@ def run_loop(servo):
         return simulate(compensator, axis, sensor, x_r=np.full(n, x_r), F_r=F, F_target=F_target)
 
     return run
+
+
+@pytest.fixture(scope="session")
+def same_image():
+    """``same_image(made, stored)``: assert that two PNG figures show the same pixels (a
+    figure regenerated equals the one in docs/img; bytes would hang on the PNG writer)."""
+    import matplotlib.image
+
+    def check(made, stored) -> None:
+        a, b = matplotlib.image.imread(made), matplotlib.image.imread(stored)
+        assert a.shape == b.shape, f"{stored}: {b.shape}, made {a.shape}: regenerate docs/img"
+        assert np.abs(a - b).max() < 0.02, f"{stored} differs from what its command makes"
+
+    return check

@@ -9,7 +9,6 @@ from __future__ import annotations
 import functools
 import json
 import sys
-import textwrap
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -114,6 +113,7 @@ def show_command(name: str) -> None:
 def run_command(scenario: str, out: Path, overrides: tuple[str, ...], plot: bool) -> None:
     """Run SCENARIO (a built-in name or a TOML file) and write its files to --out."""
     from .report.figures import plot_proximity, plot_run
+    from .report.labels import describe
     from .report.outputs import prepare_out, write_atomic, write_cases, write_json
 
     loaded = load(scenario, overrides)
@@ -127,7 +127,7 @@ def run_command(scenario: str, out: Path, overrides: tuple[str, ...], plot: bool
     if plot:
         for case in cases:
             suffix = "" if key is None else f"-{key.split('.')[-1]}={case.value:g}"
-            title = textwrap.fill(f"{loaded.name}{suffix}: {loaded.description}", 90)
+            title = f"{loaded.name}{suffix}: {describe(case.scenario)}"
             draw = functools.partial(plot_run, case.result, title=title)
             write_atomic(folder / f"figure{suffix}.png", draw)
             if loaded.proximity is not None:
@@ -192,14 +192,11 @@ def campaign_command(campaign: str, out: Path, workers: int | None, scheduler: s
             scheduler=scheduler,
             on_chunk=lambda _: progress.advance(task),
         )
-    axis = spec.axes[0]
-    write_atomic(
-        folder / "metrics.png", functools.partial(plot_metrics, results, axis, title=spec.name)
-    )
-    write_atomic(
-        folder / "stability.png",
-        functools.partial(plot_stability_map, results, axis, title=spec.name),
-    )
+    axis, units = spec.axes[0], spec.base(spec.controllers[0].name).units
+    draw = functools.partial(plot_metrics, results, axis, title=spec.name, units=units)
+    write_atomic(folder / "metrics.png", draw)
+    draw = functools.partial(plot_stability_map, results, axis, title=spec.name, units=units)
+    write_atomic(folder / "stability.png", draw)
     write_json(folder / "summary.json", summarize(spec, results))
     click.echo(f"wrote {folder}/results.parquet ({len(results)} runs), metrics.png, stability.png")
 
@@ -296,7 +293,9 @@ def analyze_command(
 
         K = linearise(params, axis, k_e)
         folder = prepare_out(plot_dir, "--plot")
-        write_analysis_figures(folder, loaded.name, axis, K, delay=delay, rigid=rigid)
+        write_analysis_figures(
+            folder, loaded.name, axis, K, delay=delay, rigid=rigid, units=loaded.units
+        )
 
 
 def _print_summary(summary: dict[str, Any]) -> None:

@@ -15,6 +15,8 @@ import numpy as np
 
 from ..models import MM_PER_IN
 from ..sim import Result
+from .labels import axis_label, signal_label
+from .labels import title as wrap
 
 __all__ = [
     "plot_adaptive_pid",
@@ -30,14 +32,9 @@ __all__ = [
     "write_analysis_figures",
 ]
 
-_LABELS = {
-    "k_p": "$k_p$",
-    "k_d": "$k_d$",
-    "k_v": "$k_v$",
-    "g": "$g$",
-    "alpha": r"$\alpha$",
-    "beta": r"$\beta$",
-}
+
+def _units(result: Result) -> str:
+    return str(result.meta.get("units", ""))
 
 
 def stiffness_changes(result: Result) -> list[tuple[float, float, float]]:
@@ -62,9 +59,10 @@ def _mark_changes(ax: Any, result: Result) -> None:
 
 
 def _save(fig: Any, path: str | Path) -> Path:
+    """Write the figure with nothing clipped (titles and legends outside included)."""
     path = Path(path)
     fig.tight_layout()
-    fig.savefig(path, dpi=120)
+    fig.savefig(path, dpi=120, bbox_inches="tight", metadata={"Software": None})
     plt.close(fig)
     return path
 
@@ -89,8 +87,8 @@ def plot_force(
     ax.plot(result.t, result["F"], color="k" if others else "tab:blue", label=label)
     _mark_changes(ax, result)
     ax.set_xlabel("time (s)")
-    ax.set_ylabel("force (lb)")
-    ax.set_title(title, fontsize=10)
+    ax.set_ylabel(axis_label("force", "{F}", _units(result)))
+    ax.set_title(wrap(title), fontsize=10)
     ax.grid(True, alpha=0.3)
     ax.legend(loc="lower right", fontsize=8)
     return _save(fig, path)
@@ -104,39 +102,47 @@ def plot_gains(
     names: Sequence[str],
     expected: dict[str, list[tuple[float, float, float, str]]] | None = None,
 ) -> Path:
-    """One panel per adapted gain; ``expected[name]``: ``(t0, t1, value, label)`` segments."""
-    fig, axes = plt.subplots(len(names), 1, figsize=(7.0, 2.4 + 1.6 * len(names)), sharex=True)
+    """One panel per adapted gain; ``expected[name]``: ``(t0, t1, value, label)`` segments,
+    each drawn in its own style. Legends stand beside the panels, off the data."""
+    units = _units(result)
+    fig, axes = plt.subplots(len(names), 1, figsize=(7.6, 2.4 + 1.6 * len(names)), sharex=True)
     axes = np.atleast_1d(axes)
+    styles = (("k", "--"), ("tab:purple", "-."), ("tab:brown", ":"))
     for ax, name in zip(axes, names, strict=True):
-        ax.plot(result.t, result[name], color="tab:green", label=_LABELS.get(name, name))
-        for t0, t1, value, label in (expected or {}).get(name, []):
-            ax.hlines(value, t0, t1, colors="k", linestyles="--", linewidth=1.0, label=label)
+        label = signal_label(name, units)
+        ax.plot(result.t, result[name], color="tab:green", label=label.split(" (")[0])
+        segments = (expected or {}).get(name, [])
+        for (t0, t1, value, text), (colour, style) in zip(segments, styles, strict=False):
+            ax.hlines(value, t0, t1, colors=colour, linestyles=style, linewidth=1.2, label=text)
         _mark_changes(ax, result)
-        ax.set_ylabel(_LABELS.get(name, name))
+        ax.set_ylabel(label)
         ax.grid(True, alpha=0.3)
-        ax.legend(loc="best", fontsize=8)
-    axes[0].set_title(title, fontsize=10)
+        ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8, frameon=False)
+    axes[0].set_title(wrap(title), fontsize=10)
     axes[-1].set_xlabel("time (s)")
     return _save(fig, path)
 
 
 def plot_run(result: Result, path: str | Path, *, title: str) -> Path:
     """The figure ``compliant run`` writes: force against target, and any adapted gains."""
-    gains = result.gains
-    fig, axes = plt.subplots(1 + len(gains), 1, figsize=(7.0, 3.2 + 1.8 * len(gains)), sharex=True)
+    gains, units = result.gains, _units(result)
+    fig, axes = plt.subplots(1 + len(gains), 1, figsize=(7.6, 3.2 + 1.8 * len(gains)), sharex=True)
     axes = np.atleast_1d(axes)
-    axes[0].plot(result.t, result["F_target"], "--", color="tab:orange", label="target / setpoint")
-    axes[0].plot(result.t, result["F"], color="tab:blue", label="$F$")
-    axes[0].set_ylabel("force")
-    axes[0].set_title(title, fontsize=10)
-    axes[0].legend(loc="best", fontsize=8)
+    target = "setpoint $F_r$" if result.meta.get("mode") == "admittance" else "target"
+    if "F_m" in result.columns:
+        target = "target $F_m$ (62)"
+    axes[0].plot(result.t, result["F_target"], "--", color="tab:orange", label=target)
+    axes[0].plot(result.t, result["F"], color="tab:blue", label="contact force $F$")
+    axes[0].set_ylabel(axis_label("force", "{F}", units))
+    axes[0].set_title(wrap(title), fontsize=10)
+    axes[0].legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8, frameon=False)
     for ax, name in zip(axes[1:], gains, strict=True):
         ax.plot(result.t, result[name], color="tab:green")
-        ax.set_ylabel(_LABELS.get(name, name))
+        ax.set_ylabel(signal_label(name, units))
     for ax in axes:
         _mark_changes(ax, result)
         ax.grid(True, alpha=0.3)
-    axes[-1].set_xlabel("time")
+    axes[-1].set_xlabel("time (s)")
     return _save(fig, path)
 
 
@@ -160,7 +166,7 @@ def plot_adaptive_pid(
         cases[0][1].t, cases[0][1]["e_m"], "k--", linewidth=1.0, label="$e_m$ (reference model)"
     )
     ax.set_ylabel("force error (lb)")
-    ax.set_title(title, fontsize=10)
+    ax.set_title(wrap(title), fontsize=10)
     ax.legend(fontsize=8)
     ax_d.set_ylabel("$e - e_m$ (lb)")
     ax_d.set_xlabel("time (s)")
@@ -217,7 +223,7 @@ def plot_root_locus(locus: Any, path: str | Path, *, title: str) -> Path:
     ax.set_ylim(-reach, reach)
     ax.set_xlabel("Re s (1/s)")
     ax.set_ylabel("Im s (1/s)")
-    ax.set_title(title, fontsize=10)
+    ax.set_title(wrap(title, 70), fontsize=10)
     ax.legend(fontsize=7, loc="lower left")
     ax.grid(True, alpha=0.3)
     return _save(fig, path)
@@ -230,6 +236,7 @@ def plot_sampled_limit(
     path: str | Path,
     *,
     title: str,
+    units: str = "in, s, lbf",
 ) -> Path:
     """``k_e,max`` of the sampled loop against the control period, beside the continuous one."""
     fig, ax = plt.subplots(figsize=(6.4, 4.0))
@@ -238,8 +245,8 @@ def plot_sampled_limit(
     if continuous is not None:
         ax.axhline(continuous, color="tab:orange", ls="--", label="$k_{e,max}$ continuous")
     ax.set_xlabel("control period T (s)")
-    ax.set_ylabel("$k_{e,max}$")
-    ax.set_title(title, fontsize=10)
+    ax.set_ylabel(axis_label("$k_{e,max}$", "{F}/{L}", units))
+    ax.set_title(wrap(title, 70), fontsize=10)
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=8)
     return _save(fig, path)
@@ -254,7 +261,7 @@ def plot_tracking(results: dict[str, Result], path: str | Path, *, title: str) -
     ax.set_ylabel("tangent error $x - x_r$ (in)")
     ax_o.set_ylabel("orientation error (deg)")
     ax_o.set_xlabel("time (s)")
-    ax.set_title(title, fontsize=10)
+    ax.set_title(wrap(title), fontsize=10)
     for a in (ax, ax_o):
         a.grid(True, alpha=0.3)
         a.legend(fontsize=8)
@@ -271,8 +278,8 @@ def plot_torques(result: Result, limits: Sequence[float], path: str | Path, *, t
     _mark_changes(ax, result)
     ax.set_ylim(-1.1, 1.1)
     ax.set_xlabel("time (s)")
-    ax.set_ylabel("torque / limit")
-    ax.set_title(title, fontsize=10)
+    ax.set_ylabel("torque / its limit (1)")
+    ax.set_title(wrap(title), fontsize=10)
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=7, ncol=4, loc="lower center")
     return _save(fig, path)
@@ -331,16 +338,23 @@ def plot_proximity(result: Result, path: str | Path, *, title: str, margin: floa
         ax_force.plot(result.t, result["F_T"], "--", color="tab:orange", label="$F_T$ (threshold)")
         ax_force.set_ylabel("virtual force (lb)")
     ax_path.set_ylabel("normal position y (in)")
-    ax_path.set_title(title, fontsize=10)
+    ax_path.set_title(wrap(title), fontsize=10)
     for ax in axes:
         ax.grid(True, alpha=0.3)
-        ax.legend(fontsize=8, loc="best")
+        ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False)
     ax_force.set_xlabel("time (s)")
     return _save(fig, path)
 
 
 def write_analysis_figures(
-    folder: Path, name: str, axis: Any, K: Any, *, delay: int = 0, rigid: bool = False
+    folder: Path,
+    name: str,
+    axis: Any,
+    K: Any,
+    *,
+    delay: int = 0,
+    rigid: bool = False,
+    units: str = "in, s, lbf",
 ) -> None:
     """``rlocus.png`` (the root locus over ``k_e``) and ``sampled-limit.png`` (the sampled
     loop's stiffness limit against the period, ``delay`` samples late) in ``folder``."""
@@ -360,5 +374,6 @@ def write_analysis_figures(
         limits,
         continuous,
         title=f"{name}: stiffness limit of the sampled loop",
+        units=units,
     )
     write_atomic(folder / "sampled-limit.png", draw)

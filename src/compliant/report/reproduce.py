@@ -115,6 +115,7 @@ def _arm_figures(
 ) -> str:
     """Figures 16-17 from the arm beside the one-axis curves; tracking, torques, a picture."""
     params = build_compensator(s62).params
+    k_p0 = load("paper-6.1-arm").controller.k_p0
     for fig, study, law, target in (
         ("fig16a-arm.png", "paper-6.1", "adaptive PI admittance (71)", "$F_r$ (setpoint)"),
         (
@@ -141,6 +142,7 @@ def _arm_figures(
         runs["paper-6.1-arm"],
         names=["k_p"],
         title="Figure 16b on the 7-DOF arm: adaptive proportional gain (27)",
+        expected={"k_p": [(0.0, float(runs["paper-6.1-arm"].t[-1]), k_p0, "$k_{p0}$")]},
     )
     _figure(
         out,
@@ -206,7 +208,7 @@ def reproduce(out: str | Path) -> dict[str, Any]:
     spid = load("adaptive-pid")
     pid_cases = run_cases(spid)
     for name, r in runs.items():
-        write_cases(prepare_out(out / name), [Case(None, r)], None)
+        write_cases(prepare_out(out / name), [Case(None, scenarios[name], r)], None)
     write_cases(prepare_out(out / spid.name), pid_cases, spid.sweep[0] if spid.sweep else None)
     s61, s62 = scenarios["paper-6.1"], scenarios["paper-6.2"]
     _one_axis_figures(out, runs["paper-6.1"], runs["paper-6.2"], s61, s62)

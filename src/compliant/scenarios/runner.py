@@ -41,9 +41,11 @@ __all__ = [
 
 @dataclass(frozen=True)
 class Case:
-    """One run of a scenario: the swept value (``None`` without a sweep) and its result."""
+    """One run of a scenario: the swept value (``None`` without a sweep), the scenario as
+    run and its result."""
 
     value: Any
+    scenario: Scenario
     result: Result
 
 
@@ -113,7 +115,11 @@ def run(scenario: Scenario) -> Result:
         tg = scenario.target
         model = TargetModel(tg.tau_m, tg.k_m, tg.k_d, tg.k_s, scenario.dt)
         F_target = model.response(sig["x_r"] - scenario.surface.x_e)
-    meta: dict[str, Any] = {"scenario": scenario.name, "controller_type": scenario.controller_type}
+    meta: dict[str, Any] = {
+        "scenario": scenario.name,
+        "controller_type": scenario.controller_type,
+        "units": scenario.units,
+    }
     probe = None
     if scenario.proximity is not None:
         probe = _probe(scenario)
@@ -166,10 +172,10 @@ def run_cases(scenario: Scenario) -> list[Case]:
 
     Every case is validated before the first one runs."""
     if scenario.sweep is None:
-        return [Case(None, run(scenario))]
+        return [Case(None, scenario, run(scenario))]
     key, values = scenario.sweep
     cases = [(value, with_values(scenario, {key: value})) for value in values]
-    return [Case(value, run(case)) for value, case in cases]
+    return [Case(value, case, run(case)) for value, case in cases]
 
 
 def summarize(scenario: Scenario, cases: list[Case]) -> dict[str, Any]:

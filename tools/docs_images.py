@@ -1,0 +1,105 @@
+"""Every figure in docs/img, and the one command that makes it.
+
+``python tools/docs_images.py`` runs the commands (in a temporary folder) and copies
+their figures into docs/img; ``tests/docs_images_test.py`` runs them again and checks
+that docs/img holds what they make. ``--slow`` adds the campaign figures (a minute and
+more on two cores).
+"""
+
+from __future__ import annotations
+
+import shutil
+import sys
+import tempfile
+from pathlib import Path
+
+from compliant.cli import main
+
+DOCS = Path(__file__).resolve().parents[1] / "docs" / "img"
+
+TARGET = "target={tau_m=0.2, k_m=50.0, k_d=0.05}"
+LAG = "controller={type='lag', k_d=0.05, k_s=1.0}"
+LAG_FF = "controller={type='lag-feedforward', k_d=0.05, k_s=1.0, alpha=0.002, beta=0.01}"
+
+#: (folder, command): each command writes its figures into ``folder``.
+COMMANDS = {
+    "reproduce": ["reproduce", "--out", "{out}"],
+    "follow": ["run", "proximity-follow", "--out", "{out}"],
+    "follow-arm": ["run", "proximity-follow-arm", "--out", "{out}"],
+    "avoid": ["run", "proximity-avoid", "--out", "{out}"],
+    "avoid-arm": ["run", "proximity-avoid-arm", "--out", "{out}"],
+    "stiffness-jump": ["run", "fault-stiffness-jump", "--out", "{out}"],
+    "contact-loss": ["run", "fault-contact-loss", "--out", "{out}"],
+    "pi": ["analyze", "paper-6.1", "--plot", "{out}"],
+    "pi-rigid": ["analyze", "paper-6.1", "--rigid", "--plot", "{out}"],
+    "lag": ["analyze", "paper-6.2", "--set", TARGET, "--set", LAG, "--rigid", "--plot", "{out}"],
+    "lag-ff": [
+        "analyze",
+        "paper-6.2",
+        "--set",
+        TARGET,
+        "--set",
+        LAG_FF,
+        "--rigid",
+        "--plot",
+        "{out}",
+    ],
+    "uniformity": ["campaign", "paper-uniformity", "--workers", "2", "--out", "{out}"],
+}
+
+#: docs/img name -> (folder, file the command writes)
+IMAGES = {
+    **{
+        f"{n}.png": ("reproduce", f"{n}.png")
+        for n in (
+            "fig16a",
+            "fig16b",
+            "fig17a",
+            "fig17b",
+            "fig16a-arm",
+            "fig17a-arm",
+            "fig17b-arm",
+            "adaptive-pid",
+            "arm-tracking",
+            "paper-6.2-arm-torques",
+            "arm",
+        )
+    },
+    "proximity-follow.png": ("follow", "proximity.png"),
+    "proximity-follow-arm.png": ("follow-arm", "proximity.png"),
+    "proximity-avoid.png": ("avoid", "proximity.png"),
+    "proximity-avoid-arm.png": ("avoid-arm", "proximity.png"),
+    "fault-stiffness-jump.png": ("stiffness-jump", "figure.png"),
+    "fault-contact-loss.png": ("contact-loss", "figure.png"),
+    "rlocus-pi.png": ("pi-rigid", "rlocus.png"),
+    "sampled-limit-pi.png": ("pi", "sampled-limit.png"),
+    "rlocus-lag.png": ("lag", "rlocus.png"),
+    "rlocus-lag-feedforward.png": ("lag-ff", "rlocus.png"),
+    "uniformity-metrics.png": ("uniformity", "metrics.png"),
+    "uniformity-stability.png": ("uniformity", "stability.png"),
+}
+SLOW = {"uniformity"}
+
+
+def make(root: Path, folders: set[str]) -> dict[str, Path]:
+    """Run the commands of ``folders`` under ``root``; the docs images they made, by name."""
+    for folder in sorted(folders):
+        args = [a.replace("{out}", str(root / folder)) for a in COMMANDS[folder]]
+        try:
+            main(args)
+        except SystemExit as exc:  # a command's verdict may exit 1; it wrote its files
+            if exc.code not in (0, 1, None):
+                raise
+    return {
+        name: root / folder / file
+        for name, (folder, file) in IMAGES.items()
+        if folder in folders and (root / folder / file).exists()
+    }
+
+
+if __name__ == "__main__":
+    folders = set(COMMANDS) if "--slow" in sys.argv else set(COMMANDS) - SLOW
+    with tempfile.TemporaryDirectory() as tmp:
+        for name, path in make(Path(tmp), folders).items():
+            shutil.copyfile(path, DOCS / name)
+            print(f"docs/img/{name}")
