@@ -246,6 +246,13 @@ def test_reproduce_writes_every_figure_and_the_claims(tmp_path):
     report = json.loads((tmp_path / "claims.json").read_text())
     assert len(report["claims"]) == 24
     assert {c["section"] for c in report["claims"]} == {"6.1", "6.2", "6.1 arm", "6.2 arm"}
+    failing = {
+        "F reaches the 10 lb setpoint by about 1 s",
+        "F tracks F_m after 5 tau_m = 1 s",
+        "alpha barely moves",
+    }  # docs/reproduction.md says why, on both plants
+    for c in report["claims"]:
+        assert c["holds"] == (c["claim"] not in failing), c
     for plant in ("one-axis", "arm"):
         fit = report["identification"][plant]
         assert fit["a"] == pytest.approx(10.0, rel=0.05)

@@ -124,7 +124,7 @@ def claims_6_2(
             "F tracks F_m after 5 tau_m = 1 s",
             "F tracks F_m exactly for t > 1",
             f"RMS(F - F_m) = {rms:.3f} lb over [1, 2.5) s",
-            rms <= 0.5,
+            rms <= 0.1,  # "exactly": a tenth of a pound, 1% of the target
         ),
         Claim(
             section,
@@ -166,6 +166,6 @@ def claims_6_2(
             "alpha barely moves",
             "varies very slightly",
             f"max |alpha/alpha(0) - 1| = {alpha_dev:.2f}",
-            alpha_dev <= 0.5,
+            alpha_dev <= 0.1,
         ),
     ]
