@@ -5,6 +5,7 @@ from dataclasses import fields
 
 import pytest
 
+from compliant.arm import ArmParams
 from compliant.control import (
     AdaptivePIDParams,
     AdaptivePIDVelocityParams,
@@ -15,9 +16,18 @@ from compliant.control import (
     MRACParams,
     PIDParams,
     StabilityBetaParams,
+    SupervisorParams,
 )
 from compliant.control.registry import COMPENSATORS
-from compliant.models import ForceSensorParams, ServoAxisParams, SurfaceParams
+from compliant.models import (
+    FaultParams,
+    ForceSensorParams,
+    ProfileParams,
+    ProximitySensorParams,
+    ServoAxisParams,
+    SurfaceParams,
+    VirtualSurfaceParams,
+)
 
 
 # class, valid keyword arguments, fields that must be > 0, fields that must be >= 0
@@ -58,6 +68,22 @@ CASES = [
         set(),
         {"noise_std", "omega_c"},
     ),
+    (
+        SupervisorParams,
+        dict(x_f_max=1.0, rate_max=2.0, accel_max=200.0, F_stop=20.0, approach_speed=0.02),
+        {"x_f_max", "rate_max", "accel_max", "F_stop", "retract_speed", "approach_speed"},
+        {"contact_force", "F_stop_lead"},
+    ),
+    (FaultParams, dict(drop_rate=0.01, drift=0.1), set(), {"drop_rate"}),
+    (
+        ArmParams,
+        dict(normal_a=10.0, normal_b=25.0),
+        {"omega", "zeta", "joint_speed", "physics_dt", "ik_damping"},
+        {"null_gain", "normal_a", "normal_b"},
+    ),
+    (ProximitySensorParams, dict(noise_std=0.1), {"d_near", "resistor"}, {"noise_std"}),
+    (ProfileParams, dict(amplitude=0.5), {"wavelength"}, {"amplitude"}),
+    (VirtualSurfaceParams, dict(radius=2.0), {"k_w", "margin"}, {"radius"}),
 ]
 
 IDS = [case[0].__name__ for case in CASES]
@@ -75,7 +101,16 @@ def test_valid_values_construct(cls, valid, positive, nonnegative):
 @pytest.mark.parametrize(("cls", "valid", "positive", "nonnegative"), CASES, ids=IDS)
 def test_non_finite_values_are_refused_by_name(cls, valid, positive, nonnegative):
     for name in float_fields(cls):
-        bad = [math.nan] if name in ("k_sn", "jump_time") else [math.nan, math.inf, -math.inf]
+        may_be_infinite = (
+            "k_sn",
+            "jump_time",
+            "x_f_max",
+            "rate_max",
+            "accel_max",
+            "F_stop",
+            "approach_speed",
+        )
+        bad = [math.nan] if name in may_be_infinite else [math.nan, math.inf, -math.inf]
         for value in bad:
             with pytest.raises(ValueError, match=rf"{cls.__name__}\.{name} must be finite"):
                 cls(**{**valid, name: value})
@@ -97,6 +132,18 @@ def test_non_numbers_are_refused_by_name(cls, valid, positive, nonnegative):
     for name in float_fields(cls):
         with pytest.raises(TypeError, match=rf"{cls.__name__}\.{name} must be a number"):
             cls(**{**valid, name: "1.0"})
+
+
+def test_every_parameter_class_of_the_library_is_in_the_table():
+    """Not only this file's own table: every frozen *Params class the package exports."""
+    import importlib
+
+    exported = set()
+    for module in ("compliant.control", "compliant.models", "compliant.arm"):
+        for name in importlib.import_module(module).__all__:
+            if name.endswith("Params"):
+                exported.add(getattr(importlib.import_module(module), name))
+    assert exported == {case[0] for case in CASES}
 
 
 def test_every_control_params_class_requires_dt_positive():

@@ -1,0 +1,180 @@
+"""Tests that fail when a law, a count or a limit is wrong (each names the mutation it
+kills; docs/testing.md lists them with the mutation score)."""
+
+import itertools
+
+import control
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from compliant.analysis import linearise, routh, sampled_poles
+from compliant.control import (
+    AdaptivePID,
+    AdaptivePIDParams,
+    LagFeedforwardParams,
+    MRACompliance,
+    MRACParams,
+    PIDParams,
+    Supervisor,
+    SupervisorParams,
+)
+from compliant.control.registry import COMPENSATORS
+from compliant.scenarios import load, run
+
+DT = 1e-3
+
+
+# -- the direction of every adaptation law, by hand -------------------------------------
+
+
+def mrac(**rates):
+    base = dict(tau_m=0.2, k_m=50.0, k_d=0.05, k_s=1.0, alpha0=1e-5, beta0=1e-5)
+    return MRACompliance(MRACParams(dt=DT, **base, **{"gamma1": 0.0, "lambda1": 0.0, **rates}))
+
+
+@pytest.mark.parametrize("form", ["by-parts", "integral"])
+def test_mrac_alpha_adapts_with_e_times_the_force_rate(form):
+    """(67): alpha' = gamma1 e F'. With x_r = 0 the target F_m is 0, so e = F: a rising
+    force raises alpha, a falling one lowers it. By parts (69), exactly
+    alpha = alpha0 + gamma1 (F^2 - F(0)^2)/2 (kills a flipped sign of the gamma1 term)."""
+    law = mrac(gamma1=1e-3, alpha_form=form)
+    forces = np.linspace(2.0, 3.0, 201)
+    for F in forces:
+        law.step(float(F), 0.0)
+    expected = 1e-5 + 1e-3 * (3.0**2 - 2.0**2) / 2.0
+    if form == "by-parts":
+        assert law.state.alpha == pytest.approx(expected, rel=1e-12)
+    else:  # the filtered rate lags: less, but the same direction
+        assert 1e-5 < law.state.alpha < expected
+    top = law.state.alpha
+    for F in forces[::-1]:
+        law.step(float(F), 0.0)
+    assert law.state.alpha < top - 0.5 * (top - 1e-5)  # a falling force lowers it
+    if form == "by-parts":  # back where it started: (69) is exact
+        assert law.state.alpha == pytest.approx(1e-5, abs=1e-15)
+
+
+def test_mrac_beta_adapts_with_e_times_the_force():
+    """(68): beta' = lambda1 e F, trapezoidal: F above its target raises beta."""
+    law = mrac(lambda1=1e-3)
+    law.step(4.0, 0.0), law.step(4.0, 0.0)  # e = F = 4 for one period
+    assert law.state.beta == pytest.approx(1e-5 + 1e-3 * DT / 2 * (16.0 + 16.0), rel=1e-12)
+
+
+def test_adaptive_pid_gains_adapt_with_q_times_their_signals():
+    """(18) with the plain error and a constant e: q = w_p e, so one period raises
+    k_p by beta1 dt w_p e^2 and g by alpha1 dt w_p e (a flipped beta1 or alpha1 term
+    lowers them), and k_d stays (e' = 0)."""
+    w_p, w_d, e = 0.5, 0.1, 4.0
+    p = AdaptivePIDParams(
+        dt=DT,
+        alpha1=2.0,
+        alpha2=0.0,
+        beta1=3.0,
+        beta2=0.0,
+        gamma1=5.0,
+        gamma2=0.0,
+        k_p0=0.01,
+        k_d0=0.02,
+        w_p=w_p,
+        w_d=w_d,
+        error="plain",
+    )
+    law = AdaptivePID(p)
+    law.step(10.0, 10.0 - e), law.step(10.0, 10.0 - e)
+    assert law.state.k_p == pytest.approx(0.01 + 3.0 * DT * w_p * e * e, rel=1e-9)
+    assert law.state.g == pytest.approx(2.0 * DT * w_p * e, rel=1e-9)
+    assert law.state.k_d == pytest.approx(0.02, abs=1e-12)
+
+
+def test_the_adaptive_pid_keeps_positive_gains_where_the_force_lags():
+    """The run-level effect of the beta1 sign: on 10 lb/in the force lags its setpoint, and
+    k_p must rise, not fall through zero (-0.0147 with the sign flipped)."""
+    r = run(load("adaptive-pid", ["environment.k_en=10.0"]))  # run() takes no sweep
+    assert r["k_p"][-1] > COMPENSATORS["adaptive-pid"].example["k_p0"]
+
+
+# -- Routh on the special cases, against roots known by construction --------------------
+
+FACTORS = {  # a factor and how many of its roots lie in the open right half-plane
+    "s+2": ([1, 2], 0),
+    "s-1": ([1, -1], 1),
+    "s^2+1": ([1, 0, 1], 0),  # on the axis: a row of zeros
+    "s^2+4": ([1, 0, 4], 0),
+    "s^2-1": ([1, 0, -1], 1),  # symmetric real pair
+    "s^2+2s+2": ([1, 2, 2], 0),
+    "s^2-2s+2": ([1, -2, 2], 2),
+    "s^4+4": ([1, 0, 0, 0, 4], 2),  # roots +-1 +-j: a quadruple, zero row and epsilon
+}
+
+
+@pytest.mark.parametrize(
+    "names", [c for n in (2, 3) for c in itertools.combinations_with_replacement(FACTORS, n)]
+)
+def test_routh_counts_right_half_plane_roots_of_known_products(names):
+    """Products of factors whose roots are known exactly: the count is their sum, special
+    cases included (kills a wrong auxiliary-polynomial derivative)."""
+    poly = np.array([1], dtype=object)
+    for name in names:
+        poly = np.polymul(poly, np.array(FACTORS[name][0], dtype=object))
+    expected = sum(FACTORS[n][1] for n in names)
+    assert routh([int(c) for c in poly]).rhp == expected, names
+
+
+def test_routh_counts_the_reported_case():
+    """3 s^4 + 3 s^2 + 1: s^2 = (-3 +- j sqrt 3)/6, a root quadruple, two to the right."""
+    assert routh([3, 0, 3, 0, 1]).rhp == 2
+    assert int(np.sum(np.real(np.roots([3, 0, 3, 0, 1])) > 0)) == 2
+
+
+# -- the supervisor's own limits, over many samples, in the fast suite -------------------
+
+
+@settings(max_examples=20, deadline=None)
+@given(st.integers(0, 2**31))
+def test_the_supervisors_commands_keep_every_limit(seed):
+    """A law driven hard (random forces, jumps, NaN, drops) inside the Supervisor: x_f, its
+    rate and its acceleration stay within their limits at every sample (kills a limit
+    passed as infinite, or a braking term dropped)."""
+    x_max, v_max, a_max = 0.5, 2.0, 100.0
+    pi = COMPENSATORS["adaptive-pi"].build(dt=DT, k_p0=0.01, k_i=2.0, alpha=1e-3)
+    sup = Supervisor(pi, SupervisorParams(x_f_max=x_max, rate_max=v_max, accel_max=a_max))
+    rng = np.random.default_rng(seed)
+    forces = rng.normal(0, 30, 5000) + np.repeat(rng.normal(0, 40, 50), 100)
+    forces[rng.random(5000) < 0.01] = np.nan
+    out = []
+    for F in forces.tolist():
+        out.append(sup.step(10.0, None if rng.random() < 0.01 else F))
+        if sup.faulted:
+            sup.clear()
+    x = np.array(out)
+    v = np.diff(x) / DT
+    a = np.diff(v) / DT
+    assert np.max(np.abs(x)) <= x_max * (1 + 1e-12)
+    assert np.max(np.abs(v)) <= v_max * (1 + 1e-9)
+    assert np.max(np.abs(a)) <= a_max * (1 + 1e-6)
+    assert np.max(np.abs(x)) > 0.9 * x_max and np.max(np.abs(a)) > 0.5 * a_max  # they bind
+
+
+# -- the sampled loop's poles against python-control -----------------------------------
+
+
+@pytest.mark.parametrize("k_e", [10.0, 100.0, 1000.0])
+@pytest.mark.parametrize(
+    "params",
+    [LagFeedforwardParams(DT, 0.05, 1.0, 0.002, 0.01), PIDParams(DT, 0.004, 0.1)],
+    ids=["lag-feedforward", "pi"],
+)
+def test_sampled_poles_are_those_of_the_zoh_plant_under_the_tustin_law(servo, params, k_e):
+    """An independent closed loop: python-control's ZOH discretisation of
+    F/x_c = b k_e/(s^2 + a s + b') and Tustin of K(s), fed back (x_c = -/+ K F)."""
+    K = linearise(params, servo, k_e)
+    plant = control.tf([servo.b * k_e], [1.0, servo.a, servo.b_prime(k_e)])
+    law = control.tf(K.num, K.den)
+    loop = control.c2d(plant, DT, "zoh") * control.c2d(law, DT, "tustin")
+    expected = control.poles(control.feedback(loop, 1))
+    got = sampled_poles(servo, K, k_e, DT)
+    nonzero = got[np.abs(got) > 1e-9]  # the state form may hold an extra pole at 0
+    np.testing.assert_allclose(np.sort_complex(nonzero), np.sort_complex(expected), atol=1e-7)
