@@ -178,3 +178,76 @@ def test_sampled_poles_are_those_of_the_zoh_plant_under_the_tustin_law(servo, pa
     got = sampled_poles(servo, K, k_e, DT)
     nonzero = got[np.abs(got) > 1e-9]  # the state form may hold an extra pole at 0
     np.testing.assert_allclose(np.sort_complex(nonzero), np.sort_complex(expected), atol=1e-7)
+
+
+# -- gaps that mutation testing found (docs/testing.md) ---------------------------------
+
+
+def _settled(law, F, samples=20000):
+    for _ in range(samples):
+        x_f = law.step(F)
+    return x_f
+
+
+@pytest.mark.parametrize("name", ["stability-beta", "lag", "lag-feedforward", "impedance"])
+def test_the_linearisation_has_the_laws_own_small_signal_gains(servo, name):
+    """K(0) and K(inf) of linearise() against the law itself, stepped by a small force
+    change about its rest at F_m: this found the stability-beta's constant term, which
+    must be beta0 + F_m dbeta/dF, not beta0."""
+    entry = COMPENSATORS[name]
+    params = entry.params(dt=DT, **entry.example, **entry.fixed)
+    K = linearise(params, servo, 100.0)
+    F0, d = 10.0, 1e-4
+    dc = _settled(entry.compensator(params), F0 + d) - _settled(entry.compensator(params), F0 - d)
+    assert dc / (2 * d) == pytest.approx(K.num[-1] / K.den[-1], rel=1e-4)
+    if len(K.num) == len(K.den):  # a proper gain at high frequency: one Tustin sample
+        law = entry.compensator(params)
+        x0 = _settled(law, F0)
+        x1 = law.step(F0 + d)
+        half = DT / 2  # Tustin: K(inf) seen in one sample is K at s = 2/T, near K(inf)
+        s = 1 / half
+        expected = np.polyval(K.num, s) / np.polyval(K.den, s)
+        assert (x1 - x0) / d == pytest.approx(expected, rel=2e-2)
+
+
+def test_mracs_matched_gains_make_the_reduced_model_equal_the_target(servo):
+    """(58)-(61) with alpha*, beta* has the coefficients of the target (62): the F' term
+    tau_m/k_m and the F term k_s/k_m (kills a sign or an operator in either formula)."""
+    p = MRACParams(dt=DT, **COMPENSATORS["mrac"].example)
+    for k_e in (25.0, 100.0, 1000.0):
+        alpha, beta = p.matched_gains(servo, k_e)
+        b, bp, a = servo.b, servo.b_prime(k_e), servo.a
+        assert (a * p.k_s + bp * p.k_d) / (b * k_e) + alpha == pytest.approx(p.tau_m / p.k_m)
+        assert bp * p.k_s / (b * k_e) + beta == pytest.approx(p.k_s / p.k_m)
+
+
+def test_the_velocity_form_adapts_by_its_signs_and_integrates_from_zero():
+    """(20) by hand over two samples with e and v constant: q = w_p e - w_v v; the first
+    sample integrates nothing (the integral from 0 to 0), the second a trapezoid."""
+    from compliant.control import AdaptivePIDVelocity, AdaptivePIDVelocityParams
+
+    e, v, w_p, w_v = 4.0, 0.5, 0.5, 2.0
+    p = AdaptivePIDVelocityParams(
+        dt=DT,
+        w_p=w_p,
+        w_v=w_v,
+        alpha1=2.0,
+        alpha2=0.3,
+        beta1=3.0,
+        beta2=0.7,
+        lambda1=5.0,
+        lambda2=1.1,
+        k_p0=0.01,
+        k_v0=0.2,
+    )
+    law = AdaptivePIDVelocity(p)
+    q = w_p * e - w_v * v
+    law.step(10.0, 10.0 - e, v)
+    assert law.state.g == pytest.approx(0.3 * q)  # alpha2 q, no integral yet
+    assert law.state.k_p == pytest.approx(0.01 + 0.7 * q * e)
+    assert law.state.k_v == pytest.approx(0.2 - 1.1 * q * v)
+    law.step(10.0, 10.0 - e, v)
+    assert law.state.g == pytest.approx(2.0 * DT * q + 0.3 * q)
+    assert law.state.k_p == pytest.approx(0.01 + 3.0 * DT * q * e + 0.7 * q * e)
+    assert law.state.k_v == pytest.approx(0.2 - 5.0 * DT * q * v - 1.1 * q * v)
+    assert law.state.x_f == pytest.approx(law.state.g + law.state.k_p * e - law.state.k_v * v)

@@ -25,8 +25,10 @@ from compliant.sim import Result, simulate
 DT = 1e-3
 
 # The same examples on every run: a property test fails for a reason, not by the draw.
+# Under mutation testing (tools/mutation.py), fewer of them: each mutant runs the suite.
 settings.register_profile("repeatable", derandomize=True)
-settings.load_profile("repeatable")
+settings.register_profile("mutation", derandomize=True, max_examples=25)
+settings.load_profile("mutation" if "MUTMUT_DEPENDENCY_DEPTH" in os.environ else "repeatable")
 
 
 @pytest.fixture(scope="session")

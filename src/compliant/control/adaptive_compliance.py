@@ -112,15 +112,19 @@ class StabilityBetaParams:
         )
 
     def linearise(self, axis: ServoAxisParams, k_e: float) -> Linearisation:
-        """(70) linearised about ``F = F_m``: ``alpha + k_d F_m beta'(F_m)/k_s`` in place of
-        ``alpha``, ``beta(F_m) = beta0``."""
+        """(70) linearised about its rest at ``F = F_m`` (``F^ = F_m/k_s``): with
+        ``beta' = dbeta/dF = gamma/tau`` there, ``alpha + k_d F_m beta'/k_s`` in place of
+        ``alpha`` and ``beta0 + F_m beta'`` (the ``beta + F dbeta/dF`` of (51)) in place of
+        ``beta``. ``tests/bite_test.py`` checks both against the law's own small-signal
+        gains."""
         if self.k_s <= 0:
             raise AnalysisError("stability-beta: the linearisation about F_m needs k_s > 0")
-        alpha = self.alpha + self.k_d * self.F_m * (self.gamma / self.tau) / self.k_s
-        note = f"linearised about F = F_m: alpha_eff = {alpha:.6g}, beta = beta0"
-        return Linearisation(
-            *lead_lag_fraction(alpha, self.beta0, self.k_d, self.k_s), "compliance", note
-        )
+        slope = self.gamma / self.tau  # dbeta/dF at F = F_m
+        alpha = self.alpha + self.k_d * self.F_m * slope / self.k_s
+        beta = self.beta0 + self.F_m * slope
+        note = f"linearised about F = F_m: alpha_eff = {alpha:.6g}, beta_eff = {beta:.6g}"
+        fraction = lead_lag_fraction(alpha, beta, self.k_d, self.k_s)
+        return Linearisation(*fraction, "compliance", note)
 
     def conditions(self, axis: ServoAxisParams, k_e: float) -> list[Condition]:
         """(51) with the bound (54), (55) and (56)."""
