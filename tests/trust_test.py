@@ -482,3 +482,32 @@ def test_a_float32_force_is_a_measurement_and_a_wrapping_counter_is_not_stale():
     assert not sup.faulted and sup.supervision.dropped == 0
     sup.step(10.0, 5.0, counter=1)  # the same counter again: stale, bridged
     assert sup.supervision.dropped == 1
+
+
+def test_show_prints_a_builtin_that_runs_back_unchanged(tmp_path, capsys):
+    from compliant.cli import main
+    from compliant.scenarios.source import builtin_text
+
+    for name, package in (
+        ("paper-6.1", "compliant.scenarios"),
+        ("paper-uniformity", "compliant.campaign"),
+    ):
+        capsys.readouterr()
+        main(["show", name])
+        text = capsys.readouterr().out
+        assert text == builtin_text(name, package)
+    path = tmp_path / "mine.toml"
+    path.write_text(builtin_text("paper-6.1"))
+    assert load(str(path)).data == load("paper-6.1").data
+
+
+def test_list_shows_the_campaigns_too():
+    result = invoke("list")
+    assert result.exit_code == 0 and "paper-uniformity" in result.output
+
+
+def test_a_figures_title_says_the_scenario_as_run():
+    from compliant.report.labels import describe
+
+    text = describe(load("paper-6.1", ["environment.k_en=50.0"]))
+    assert "k_en = 50 lb/in" in text and "25 from 2.5 s" in text and "100" not in text
