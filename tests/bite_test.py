@@ -2,6 +2,7 @@
 kills; docs/testing.md lists them with the mutation score)."""
 
 import itertools
+import math
 
 import control
 import numpy as np
@@ -251,3 +252,87 @@ def test_the_velocity_form_adapts_by_its_signs_and_integrates_from_zero():
     assert law.state.k_p == pytest.approx(0.01 + 3.0 * DT * q * e + 0.7 * q * e)
     assert law.state.k_v == pytest.approx(0.2 - 5.0 * DT * q * v - 1.1 * q * v)
     assert law.state.x_f == pytest.approx(law.state.g + law.state.k_p * e - law.state.k_v * v)
+
+
+# -- the supervisor's edges and its retune, exactly ------------------------------------
+
+
+def supervised_pi(**limits):
+    pi = COMPENSATORS["adaptive-pi"].build(dt=DT, **COMPENSATORS["adaptive-pi"].example)
+    return Supervisor(pi, SupervisorParams(**limits))
+
+
+@pytest.mark.parametrize("blend_time", [None, 0.05])
+def test_a_retunes_offset_fades_out_linearly_over_the_blend_time(blend_time):
+    """After retune(), x_f = the new law's command + an offset that starts at old - new and
+    falls by offset/n per sample, n = blend_time/dt (0.5 s by default), then is 0."""
+    entry = COMPENSATORS["adaptive-pi"]
+    sup = supervised_pi()
+    for _ in range(200):
+        sup.step(10.0, 6.0)
+    new = entry.params(dt=DT, k_p0=0.01, k_i=0.3, alpha=0.0)
+    old, twin = entry.compensator(sup.inner.params), entry.compensator(new)
+    old.reset(sup.inner.state)
+    twin.reset(sup.inner.state)
+    if blend_time is None:
+        sup.retune(new)
+    else:
+        sup.retune(new, blend_time)
+    n = round((blend_time or 0.5) / DT)
+    offset = 0.0
+    for k in range(n + 5):
+        got = sup.step(10.0, 6.0)
+        x_new = twin.step(10.0, 6.0)
+        if k == 0:
+            offset = old.step(10.0, 6.0) - x_new
+        assert got == pytest.approx(x_new + offset * max(0.0, 1.0 - k / n), abs=1e-12), k
+    assert abs(offset) > 1e-3  # there was a bump to fade
+
+
+def test_retune_refuses_a_bad_blend_time_or_period():
+    sup = supervised_pi()
+    new = COMPENSATORS["adaptive-pi"].params(dt=DT, k_p0=0.01, k_i=0.3, alpha=0.0)
+    for blend in (0.0, -1.0, math.inf, math.nan):
+        with pytest.raises(ValueError, match="blend_time"):
+            sup.retune(new, blend)
+    with pytest.raises(ValueError, match="differs"):
+        sup.retune(COMPENSATORS["adaptive-pi"].params(dt=2 * DT, k_p0=0.01, k_i=0.3, alpha=0.0))
+
+
+def test_the_force_stop_fires_beyond_the_threshold_and_not_at_it():
+    at = supervised_pi(F_stop=20.0)
+    at.step(10.0, 20.0)
+    assert not at.faulted  # |F| = F_stop is not beyond it
+    at.step(10.0, 20.0 + 1e-9)
+    assert at.faulted
+    lead = supervised_pi(F_stop=20.0, F_stop_lead=0.5)
+    lead.step(10.0, 19.9)  # the first sample has no rate yet: 19.9 predicted
+    assert not lead.faulted
+    lead.step(10.0, 19.901)  # rising 1 lb/s: 19.901 + 0.5 = 20.401 predicted
+    assert lead.faulted and "F_stop_lead" in lead.faults[0].detail
+
+
+def test_clear_restarts_the_drop_count_and_a_poisoned_law():
+    sup = supervised_pi(max_dropped=1)
+    sup.step(10.0, 5.0)
+    sup.step(10.0, None), sup.step(10.0, None)  # two in a row: one bridged, then a fault
+    assert sup.faulted
+    sup.clear()
+    sup.step(10.0, None)  # one after the clear: bridged again
+    assert not sup.faulted
+    sup.step(10.0, 5.0)
+    sup.step(1e308, 5.0)  # the law's output is not finite: a fault, the law is poisoned
+    assert sup.faulted
+    sup.clear()
+    assert sup.inner.state.steps == 0 and sup.inner.state.integral == 0.0  # restarted
+
+
+def test_a_counter_exactly_a_window_behind_is_stale():
+    from compliant.control.supervisor import COUNTER_WINDOW
+
+    sup = supervised_pi()
+    sup.step(10.0, 5.0, counter=5000)
+    sup.step(10.0, 5.0, counter=5000 - COUNTER_WINDOW)
+    assert sup.supervision.dropped == 1
+    sup.step(10.0, 5.0, counter=5000 - COUNTER_WINDOW - 1)  # further back: wrapped, new
+    assert sup.supervision.dropped == 0
