@@ -109,8 +109,11 @@ def show_command(name: str) -> None:
     help="Override a scenario field (dotted key), e.g. controller.k_i=0.2.",
 )
 @click.option("--plot/--no-plot", default=True, help="Write figure.png (default: yes).")
+@click.option("--mcap", "mcap", is_flag=True, help="Also write run.mcap (Foxglove, PlotJuggler).")
 @_user_errors
-def run_command(scenario: str, out: Path, overrides: tuple[str, ...], plot: bool) -> None:
+def run_command(
+    scenario: str, out: Path, overrides: tuple[str, ...], plot: bool, mcap: bool
+) -> None:
     """Run SCENARIO (a built-in name or a TOML file) and write its files to --out."""
     from .report.figures import plot_proximity, plot_run
     from .report.labels import describe
@@ -124,6 +127,18 @@ def run_command(scenario: str, out: Path, overrides: tuple[str, ...], plot: bool
     write_cases(folder, cases, key)
     summary = summarize(loaded, cases)
     write_json(folder / "summary.json", summary)
+    if mcap:
+        from .report.mcap_log import write_mcap
+
+        for case in cases:
+            suffix = "" if key is None else f"-{key.split('.')[-1]}={case.value:g}"
+            write = functools.partial(
+                write_mcap,
+                result=case.result,
+                scenario=case.scenario.data,
+                summary=case.result.summary(),
+            )
+            write_atomic(folder / f"run{suffix}.mcap", write)
     if plot:
         for case in cases:
             suffix = "" if key is None else f"-{key.split('.')[-1]}={case.value:g}"
@@ -199,6 +214,28 @@ def campaign_command(campaign: str, out: Path, workers: int | None, scheduler: s
     write_atomic(folder / "stability.png", draw)
     write_json(folder / "summary.json", summarize(spec, results))
     click.echo(f"wrote {folder}/results.parquet ({len(results)} runs), metrics.png, stability.png")
+
+
+@cli.command("convert")
+@click.argument("folder", type=FOLDER)
+@click.option("--to", "to", type=click.Choice(["mcap"]), required=True, help="The format.")
+@_user_errors
+def convert_command(folder: Path, to: str) -> None:
+    """Write FOLDER/run.mcap from a run folder's timeseries.csv and summary.json."""
+    from .report.mcap_log import write_mcap
+    from .report.outputs import write_atomic
+    from .sim import Result
+
+    csv, summary_path = folder / "timeseries.csv", folder / "summary.json"
+    if not csv.is_file():
+        raise ValueError(f"{folder}: no timeseries.csv (a folder that compliant run wrote)")
+    summary = json.loads(summary_path.read_text()) if summary_path.is_file() else {}
+    if "sweep" in summary:
+        raise ValueError(f"{folder}: a sweep; run it again with --mcap for one file a case")
+    result = Result.read_csv(csv)
+    result.meta.update(summary)
+    write_atomic(folder / "run.mcap", functools.partial(write_mcap, result=result, summary=summary))
+    click.echo(f"wrote {folder}/run.mcap")
 
 
 @cli.command("reproduce")

@@ -6,7 +6,15 @@ from __future__ import annotations
 import textwrap
 from typing import Any
 
-__all__ = ["axis_label", "describe", "quantity", "signal_label", "title", "unit_names"]
+__all__ = [
+    "axis_label",
+    "describe",
+    "quantity",
+    "signal_label",
+    "signal_unit",
+    "title",
+    "unit_names",
+]
 
 #: Units of the adapted gains and signals, in terms of the length ``L`` and force ``F``.
 _SIGNALS = {
@@ -43,6 +51,12 @@ def _with_unit(name: str, unit: str, units: str) -> str:
     L, F = unit_names(units)
     unit = unit.format(L=L, F=F)
     return f"{name} ({unit})" if unit else name
+
+
+def signal_unit(name: str, units: str) -> str:
+    """The unit of a recorded signal of a law (``in/lb`` for ``k_p``), "" if unknown."""
+    L, F = unit_names(units)
+    return _SIGNALS.get(name, (name, ""))[1].format(L=L, F=F)
 
 
 def signal_label(name: str, units: str) -> str:

@@ -1,0 +1,67 @@
+"""Runs in the ecosystem's own formats: MCAP, read back with the mcap library's reader."""
+
+import json
+
+import numpy as np
+import pytest
+from click.testing import CliRunner
+from mcap.reader import make_reader
+
+from compliant.cli import cli
+from compliant.scenarios import load, validate
+from compliant.sim import Result
+
+
+def messages(path):
+    """``{topic: [(log_time, message), ...]}`` and the metadata, by the mcap reader."""
+    with open(path, "rb") as f:
+        reader = make_reader(f)
+        out: dict[str, list] = {}
+        for schema, channel, message in reader.iter_messages():
+            assert schema.encoding == "jsonschema" and channel.message_encoding == "json"
+            out.setdefault(channel.topic, []).append((message.log_time, json.loads(message.data)))
+        metadata = {m.name: dict(m.metadata) for m in reader.iter_metadata()}
+    return out, metadata
+
+
+def invoke(*args):
+    result = CliRunner().invoke(cli, [str(a) for a in args])
+    assert result.exit_code == 0, result.output
+    return result
+
+
+@pytest.mark.parametrize("name", ["paper-6.1", "paper-6.2"])
+def test_a_run_writes_an_mcap_equal_to_its_csv(tmp_path, name):
+    invoke("run", name, "--out", tmp_path, "--no-plot", "--mcap")
+    topics, metadata = messages(tmp_path / "run.mcap")
+    csv = Result.read_csv(tmp_path / "timeseries.csv")
+    assert {"/force", "/motion", "/law"} <= set(topics)
+    for topic in ("/force", "/motion", "/law"):
+        times = [t for t, _ in topics[topic]]
+        assert times == sorted(times) and len(times) == len(csv.t)
+    F = np.array([m["F"] for _, m in topics["/force"]])
+    np.testing.assert_array_equal(F, csv["F"])  # to the last digit
+    gains = {"paper-6.1": "k_p", "paper-6.2": "beta"}[name]
+    np.testing.assert_array_equal([m[gains] for _, m in topics["/law"]], csv[gains])
+    scenario = validate(json.loads(metadata["scenario"]["json"]), name)
+    assert scenario == load(name)
+    assert json.loads(metadata["summary"]["json"])["verdict"]["ok"]
+
+
+def test_supervisor_faults_are_events_at_their_time(tmp_path):
+    invoke("run", "fault-stiffness-jump", "--out", tmp_path, "--no-plot", "--mcap")
+    topics, _ = messages(tmp_path / "run.mcap")
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    faults = [m for _, m in topics["/faults"]]
+    assert faults == summary["faults"] and faults[0]["kind"] == "force"
+    assert topics["/faults"][0][0] == round(faults[0]["t"] * 1e9)
+
+
+def test_an_old_run_folder_converts_to_mcap(tmp_path):
+    invoke("run", "paper-6.1", "--out", tmp_path, "--no-plot", "--set", "duration=1.0")
+    assert not (tmp_path / "run.mcap").exists()
+    invoke("convert", tmp_path, "--to", "mcap")
+    topics, metadata = messages(tmp_path / "run.mcap")
+    csv = Result.read_csv(tmp_path / "timeseries.csv")
+    np.testing.assert_array_equal([m["F"] for _, m in topics["/force"]], csv["F"])
+    assert "summary" in metadata
