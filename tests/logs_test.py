@@ -65,3 +65,31 @@ def test_an_old_run_folder_converts_to_mcap(tmp_path):
     csv = Result.read_csv(tmp_path / "timeseries.csv")
     np.testing.assert_array_equal([m["F"] for _, m in topics["/force"]], csv["F"])
     assert "summary" in metadata
+
+
+def rrd_scalars(path, entity):
+    """The scalar column of ``entity`` in an .rrd, read with Rerun's own chunk reader."""
+    from rerun.chunk import RrdReader
+
+    values, times = [], []
+    for chunk in RrdReader(str(path)).store().stream().to_chunks():
+        batch = chunk.to_record_batch()
+        if batch.schema.metadata.get(b"rerun:entity_path") == entity.encode():
+            data = batch.to_pydict()
+            values += [v[0] for v in data["Scalars:scalars"]]
+            times += [t.value for t in data["time"]]
+    return np.array(times), np.array(values)
+
+
+def test_view_save_writes_an_rrd_whose_force_equals_the_csv(tmp_path, monkeypatch):
+    pytest.importorskip("rerun", reason="the optional extra 'view' (rerun-sdk) is not installed")
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    result = invoke(
+        "run", "paper-6.1-arm", "--out", tmp_path, "--no-plot", "--view", "--set", "duration=1.0"
+    )
+    assert "no display here: saving run.rrd" in result.output  # live asked, none here
+    csv = Result.read_csv(tmp_path / "timeseries.csv")
+    times, F = rrd_scalars(tmp_path / "run.rrd", "/force/F")
+    np.testing.assert_array_equal(F, csv["F"])
+    np.testing.assert_array_equal(times, np.round(csv.t * 1e9).astype(np.int64))

@@ -110,9 +110,22 @@ def show_command(name: str) -> None:
 )
 @click.option("--plot/--no-plot", default=True, help="Write figure.png (default: yes).")
 @click.option("--mcap", "mcap", is_flag=True, help="Also write run.mcap (Foxglove, PlotJuggler).")
+@click.option(
+    "--view",
+    type=click.Choice(["live", "save"]),
+    default=None,
+    is_flag=False,
+    flag_value="live",
+    help="Show the run in a Rerun viewer (live), or write run.rrd (save). Extra: view.",
+)
 @_user_errors
 def run_command(
-    scenario: str, out: Path, overrides: tuple[str, ...], plot: bool, mcap: bool
+    scenario: str,
+    out: Path,
+    overrides: tuple[str, ...],
+    plot: bool,
+    mcap: bool,
+    view: str | None,
 ) -> None:
     """Run SCENARIO (a built-in name or a TOML file) and write its files to --out."""
     from .report.figures import plot_proximity, plot_run
@@ -150,12 +163,33 @@ def run_command(
                 draw = functools.partial(plot_proximity, case.result, title=title, margin=margin)
                 write_atomic(folder / f"proximity{suffix}.png", draw)
     click.echo(f"wrote {folder}/timeseries.csv and summary.json")
+    if view is not None:
+        _view(folder, cases, key, live=view == "live")
     verdicts = [summary["verdict"]] if key is None else [c["verdict"] for c in summary["cases"]]
     for case, v in zip(cases, verdicts, strict=True):
         label = "" if key is None else f"{key} = {case.value}: "
         click.echo(f"verdict: {label}{_verdict_line(v)}")
     if not all(v["ok"] for v in verdicts):
         sys.exit(1)
+
+
+def _view(folder: Path, cases: list[Any], key: str | None, *, live: bool) -> None:
+    """The runs in Rerun: a viewer where a display exists, else run.rrd, said so."""
+    try:
+        import rerun  # noqa: F401
+    except ImportError:  # pragma: no cover - the extra is absent
+        raise ValueError("--view needs the optional extra: pip install 'compliant[view]'") from None
+    from .report.rerun_log import has_display, log_run
+
+    if live and not has_display():
+        click.echo("no display here: saving run.rrd instead (open it with: rerun run.rrd)")
+        live = False
+    for case in cases:
+        suffix = "" if key is None else f"-{key.split('.')[-1]}={case.value:g}"
+        path = None if live else folder / f"run{suffix}.rrd"
+        log_run(case.result, save=path, name=f"{case.scenario.name}{suffix}").disconnect()
+        if path is not None:
+            click.echo(f"wrote {path}")
 
 
 def _verdict_line(v: dict[str, Any]) -> str:

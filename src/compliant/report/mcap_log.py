@@ -27,7 +27,7 @@ import numpy as np
 from ..sim import Result
 from .labels import signal_unit, unit_names
 
-__all__ = ["TOPICS", "write_mcap"]
+__all__ = ["TOPICS", "topics_of", "write_mcap"]
 
 #: Topic -> the columns it carries (those a run has), with their units in L, F, s.
 TOPICS: dict[str, dict[str, str]] = {
@@ -67,7 +67,7 @@ def _schema(topic: str, fields: dict[str, str]) -> bytes:
     return json.dumps({"title": title, "type": "object", "properties": properties}).encode()
 
 
-def _groups(result: Result) -> dict[str, dict[str, str]]:
+def topics_of(result: Result) -> dict[str, dict[str, str]]:
     """Each topic's columns present in ``result``, with units; the law's signals too."""
     L, F = unit_names(str(result.meta.get("units", "")))
     placed: set[str] = {"t"}
@@ -99,7 +99,7 @@ def write_mcap(
     with open(path, "wb") as f:
         writer = Writer(f)
         writer.start(profile="", library="compliant")
-        for topic, fields in _groups(result).items():
+        for topic, fields in topics_of(result).items():
             schema = writer.register_schema(
                 name=f"compliant{topic.replace('/', '.')}",
                 encoding="jsonschema",
