@@ -19,6 +19,7 @@ __all__ = [
     "as_number",
     "check_params",
     "finite_output",
+    "force_error",
     "require_finite",
 ]
 
@@ -54,6 +55,19 @@ def require_finite(value: Any, name: str) -> None:
         except TypeError:
             raise NonFiniteInputError(f"{name} is not a number: {value!r:.60}") from None
     raise NonFiniteInputError(f"{name} is not finite: {value!r:.60}")
+
+
+def force_error(F_r: Any, F: Any) -> Any:
+    """The admittance error ``e = F_r - F``, checked finite (:class:`NonFiniteInputError`
+    naming it, also for integers beyond a float's range)."""
+    try:
+        e = F_r - F
+    except OverflowError:
+        raise NonFiniteInputError(
+            f"force error F_r - F is not finite: {F_r!r:.30} - {F!r:.30}"
+        ) from None
+    require_finite(e, "force error F_r - F")
+    return e
 
 
 def finite_output(x_f: Any, law: Any) -> Any:

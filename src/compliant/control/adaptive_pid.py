@@ -12,9 +12,9 @@ import numpy as np
 import scipy.linalg
 
 from .._numeric import (
-    NonFiniteInputError,
     check_params,
     finite_output,
+    force_error,
     lowpass_coefficients,
     require_finite,
     require_finite_derived,
@@ -208,13 +208,7 @@ class AdaptivePID(Compensator):
 
     def step(self, F_r: Any, F: Any) -> Any:
         """One sample: force setpoint ``F_r`` and measured force ``F`` in, ``x_f`` out."""
-        try:
-            e = F_r - F
-        except OverflowError:  # an integer beyond a float's range
-            raise NonFiniteInputError(
-                f"force error F_r - F is not finite: {F_r!r:.30} - {F!r:.30}"
-            ) from None
-        require_finite(e, "force error F_r - F")
+        e = force_error(F_r, F)
         s, p = self.state, self.params
         if s.steps:
             h = self._h
@@ -331,13 +325,7 @@ class AdaptivePIDVelocity(Compensator):
 
     def step(self, F_r: Any, F: Any, v: Any) -> Any:
         """One sample: setpoint ``F_r``, measured force ``F`` and velocity ``v`` in."""
-        try:
-            e = F_r - F
-        except OverflowError:  # an integer beyond a float's range
-            raise NonFiniteInputError(
-                f"force error F_r - F is not finite: {F_r!r:.30} - {F!r:.30}"
-            ) from None
-        require_finite(e, "force error F_r - F")
+        e = force_error(F_r, F)
         require_finite(v, "velocity v")
         s, p = self.state, self.params
         h = self._h if s.steps else 0.0

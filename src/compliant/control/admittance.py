@@ -10,11 +10,10 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
 from .._numeric import (
-    NonFiniteInputError,
     check_params,
     finite_output,
+    force_error,
     lowpass_coefficients,
-    require_finite,
     require_finite_derived,
 )
 from .base import Compensator
@@ -91,13 +90,7 @@ class PID(Compensator):
 
     def step(self, F_r: Any, F: Any) -> Any:
         """One sample: force setpoint ``F_r`` and measured force ``F`` in, ``x_f`` out."""
-        try:
-            e = F_r - F
-        except OverflowError:  # an integer beyond a float's range
-            raise NonFiniteInputError(
-                f"force error F_r - F is not finite: {F_r!r:.30} - {F!r:.30}"
-            ) from None
-        require_finite(e, "force error F_r - F")
+        e = force_error(F_r, F)
         s, p = self.state, self.params
         if s.steps:
             s.integral += self._h * (e + s.e)
@@ -181,13 +174,7 @@ class AdaptivePI(Compensator):
 
     def step(self, F_r: Any, F: Any) -> Any:
         """One sample: force setpoint ``F_r`` and measured force ``F`` in, ``x_f`` out."""
-        try:
-            e = F_r - F
-        except OverflowError:  # an integer beyond a float's range
-            raise NonFiniteInputError(
-                f"force error F_r - F is not finite: {F_r!r:.30} - {F!r:.30}"
-            ) from None
-        require_finite(e, "force error F_r - F")
+        e = force_error(F_r, F)
         s, p = self.state, self.params
         if s.steps:
             s.integral += self._h * (e + s.e)
