@@ -1,7 +1,8 @@
 """Shared numeric helpers: parameter validation, finiteness checks, Tustin coefficients.
 
 Everything here works on Python floats and, elementwise, on numpy arrays, so that a
-parameter object may hold one loop's numbers or a whole batch's.
+parameter object may hold one loop's numbers or a whole batch's; the laws and models
+also run on JAX arrays while :mod:`compliant.sim.compiled` traces them (:func:`namespace`).
 """
 
 from __future__ import annotations
@@ -20,6 +21,7 @@ __all__ = [
     "check_params",
     "finite_output",
     "force_error",
+    "namespace",
     "require_finite",
 ]
 
@@ -36,6 +38,21 @@ class NonFiniteOutputError(NonFiniteError):
     """A law's output is not finite: its inputs or gains are beyond its range."""
 
 
+def traced(value: Any) -> bool:
+    """Whether ``value`` is a JAX array or tracer (a compiled engine is running the code):
+    its values are unknown while it is traced, so checks on them are left to the engine."""
+    return type(value).__module__.startswith("jax")
+
+
+def namespace(*values: Any) -> Any:
+    """The array namespace of ``values``: ``jax.numpy`` if one is a JAX array, else numpy."""
+    if any(traced(v) for v in values):
+        import jax.numpy
+
+        return jax.numpy
+    return np
+
+
 def require_finite(value: Any, name: str) -> None:
     """Raise :class:`NonFiniteInputError` unless ``value`` (float or array) is finite.
 
@@ -48,6 +65,8 @@ def require_finite(value: Any, name: str) -> None:
     elif isinstance(value, int) and not isinstance(value, bool):
         if abs(value) < 2**1023:
             return
+    elif traced(value):
+        return
     else:
         try:
             if np.all(np.isfinite(value)):

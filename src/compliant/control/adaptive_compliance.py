@@ -17,6 +17,7 @@ from .._numeric import (
     check_params,
     finite_output,
     lowpass_coefficients,
+    namespace,
     require_finite,
     require_finite_derived,
 )
@@ -184,7 +185,7 @@ class StabilityBeta(ForceFilterCompensator):
             grow = math.exp(u) if u < 709.0 else math.inf  # beyond: beta -> -inf, refused
         else:
             with np.errstate(over="ignore"):
-                grow = np.exp(u)
+                grow = namespace(u).exp(u)
         s.beta = p.beta0 + p.gamma * (1.0 - grow)
         s.x_f = lead_lag_output(p.alpha, s.beta, p.k_d, p.k_s, F, F_hat)
         return finite_output(s.x_f, self)

@@ -19,7 +19,7 @@ from typing import Any
 import numpy as np
 import scipy.linalg
 
-from .._numeric import check_params, require_finite
+from .._numeric import check_params, namespace, require_finite
 from .environment import Surface, contact_force
 
 __all__ = ["ServoAxis", "ServoAxisParams"]
@@ -75,23 +75,38 @@ class ServoAxisParams:
         return self.b * k_e / self.b_prime(k_e)
 
 
-def transition(J_m: Any, B_m: Any, K_m: Any, k: Any, c: Any, dt: float) -> np.ndarray:
+def transition(J_m: Any, B_m: Any, K_m: Any, k: Any, c: Any, dt: float) -> Any:
     """The exact one-period map of (1) in contact regime ``(k, c)``, ``x_c`` held.
 
     ``[x, x']`` one period later is ``[[f00, f01], [f10, f11]] [x, x'] + [g0, g1] u`` with
     ``u = (K_m x_c + k x_e)/J_m``; returns ``(..., 6)``: ``f00, f01, f10, f11, g0, g1``,
-    the matrix exponential of the augmented system (arrays: one per loop, batched).
+    the matrix exponential of the augmented system (arrays: one per loop, batched; JAX
+    arrays while a compiled engine traces it).
     """
-    shape = np.broadcast(J_m, B_m, K_m, k, c).shape
-    M = np.zeros((*shape, 3, 3))
-    M[..., 0, 1] = 1.0
-    M[..., 1, 0] = -(K_m + k) / J_m
-    M[..., 1, 1] = -(B_m + c) / J_m
-    M[..., 1, 2] = 1.0
-    E = scipy.linalg.expm(M * dt)
-    return np.stack(
+    xp = namespace(J_m, B_m, K_m, k, c)
+    zero = xp.zeros(xp.broadcast_shapes(*(xp.shape(a) for a in (J_m, B_m, K_m, k, c))))
+    one = zero + 1.0
+    rows = [[zero, one, zero], [-(K_m + k) / J_m + zero, -(B_m + c) / J_m + zero, one]]
+    M = xp.stack([xp.stack(rows[0], -1), xp.stack(rows[1], -1), xp.stack([zero] * 3, -1)], -2)
+    E = scipy.linalg.expm(M * dt) if xp is np else _jax_expm(M * dt)
+    return xp.stack(
         [E[..., 0, 0], E[..., 0, 1], E[..., 1, 0], E[..., 1, 1], E[..., 0, 2], E[..., 1, 2]], -1
     )
+
+
+def _jax_expm(M: Any) -> Any:
+    from jax.scipy.linalg import expm
+
+    return expm(M)
+
+
+def select(table: Any, k: Any, c: Any) -> tuple[Any, ...]:
+    """The six coefficients of each loop's regime from a ``(3, n, 6)`` table
+    (:meth:`ServoAxis.regimes`): free where ``k = 0``, moving in where ``c > 0``, else out."""
+    xp = namespace(table, k, c)
+    k, c = k[..., None], c[..., None]
+    E = xp.where(k != 0.0, xp.where(c != 0.0, table[1], table[2]), table[0])
+    return tuple(E.T)
 
 
 class ServoAxis:
@@ -126,8 +141,8 @@ class ServoAxis:
     def _exact(self, k: Any, c: Any, k_e: Any) -> tuple[Any, ...]:
         """``(f00, f01, f10, f11, g0, g1)`` of one period in regime ``(k, c)``.
 
-        Floats: cached per ``(k, c)``. Arrays: the three regimes of every loop (free,
-        moving in, moving out), computed again when ``k_e`` changes, indexed per loop.
+        Floats: cached per ``(k, c)``. Arrays: the three regimes of every loop
+        (:meth:`regimes`), computed again when ``k_e`` changes, indexed per loop.
         """
         p = self.params
         if isinstance(k, float):
@@ -137,38 +152,50 @@ class ServoAxis:
                 self._cache[key] = tuple(float(v) for v in E)
             return self._cache[key]
         if self._table is None or not np.array_equal(self._table[0], k_e):
-            zero = np.zeros_like(k_e)
-            regimes = ((zero, zero), (k_e, self.surface.params.c_e), (k_e, zero))
-            E = np.stack([transition(p.J_m, p.B_m, p.K_m, kr, cr, self.dt) for kr, cr in regimes])
-            self._table = (np.array(k_e), E)
-        regime = (k != 0.0) * (1 + (c == 0.0))  # 0 free, 1 moving in (c > 0), 2 (k, 0)
-        return tuple(self._table[1][regime, np.arange(len(regime))].T)
+            self._table = (np.array(k_e), self.regimes(k_e))
+        return select(self._table[1], k, c)
+
+    def regimes(self, k_e: Any) -> Any:
+        """``(3, n, 6)``: the one-period maps of every loop free, in contact moving in
+        (``c_e``) and in contact moving out, for stiffnesses ``k_e``."""
+        p = self.params
+        zero = k_e * 0.0
+        regimes = ((zero, zero), (k_e, self.surface.params.c_e + zero), (k_e, zero))
+        xp = namespace(k_e)
+        return xp.stack([transition(p.J_m, p.B_m, p.K_m, k, c, self.dt) for k, c in regimes])
 
     def acceleration(self, x: Any, v: Any, x_c: Any, k_e: Any) -> Any:
         """``x''`` from (1) with the surface's force at ``(x, v)``."""
         p = self.params
         return (-p.B_m * v - p.K_m * (x - x_c) - self.surface.force(x, v, k_e)) / p.J_m
 
-    def advance(self, x: Any, v: Any, x_c: Any, k_e: Any) -> tuple[Any, Any]:
-        """Position and velocity one period later, ``x_c`` held and stiffness ``k_e``."""
-        require_finite(x_c, "commanded position x_c")
+    def propagate(self, x: Any, v: Any, x_c: Any, k_e: Any, table: Any = None) -> tuple[Any, ...]:
+        """One period by the exact map of the regime at ``(x, v)``: ``(x1, v1, changed)``,
+        ``changed`` where the regime at ``(x1, v1)`` differs (those loops need :meth:`_rk4`).
+        ``table``: :meth:`regimes` of ``k_e`` (arrays), else taken from the cache."""
         surface, p = self.surface, self.params
         k, c = surface.coefficients(x, v, k_e)
-        f00, f01, f10, f11, g0, g1 = self._exact(k, c, k_e)
+        f00, f01, f10, f11, g0, g1 = self._exact(k, c, k_e) if table is None else select(table, k, c)
         u = (p.K_m * x_c + k * surface.x_e) / p.J_m
         x1 = f00 * x + f01 * v + g0 * u
         v1 = f10 * x + f11 * v + g1 * u
         k1, c1 = surface.coefficients(x1, v1, k_e)
-        if isinstance(k, float):
-            if (k1, c1) == (k, c):
+        return x1, v1, (k1 != k) | (c1 != c)
+
+    def advance(self, x: Any, v: Any, x_c: Any, k_e: Any) -> tuple[Any, Any]:
+        """Position and velocity one period later, ``x_c`` held and stiffness ``k_e``."""
+        require_finite(x_c, "commanded position x_c")
+        x1, v1, changed = self.propagate(x, v, x_c, k_e)
+        if isinstance(x1, float):
+            if not changed:
                 return x1, v1
             self.events += 1
             return self._rk4(x, v, x_c, k_e)
-        changed = np.flatnonzero((k1 != k) | (c1 != c))  # a regime of other (k, c)
-        if len(changed):
-            self.events += len(changed)
-            x1[changed], v1[changed] = self._rk4(
-                x[changed], v[changed], x_c[changed], k_e[changed], changed, len(x)
+        loops = np.flatnonzero(changed)
+        if len(loops):
+            self.events += len(loops)
+            x1[loops], v1[loops] = self._rk4(
+                x[loops], v[loops], x_c[loops], k_e[loops], loops, len(x)
             )
         return x1, v1
 
@@ -181,7 +208,8 @@ class ServoAxis:
         p, surface = self.params, self.surface
         J, B, K, x_e, c_e = p.J_m, p.B_m, p.K_m, surface.x_e, surface.params.c_e
         if loops is not None:
-            J, B, K, x_e, c_e = (np.broadcast_to(a, (n,))[loops] for a in (J, B, K, x_e, c_e))
+            xp = namespace(x)
+            J, B, K, x_e, c_e = (xp.broadcast_to(a, (n,))[loops] for a in (J, B, K, x_e, c_e))
 
         def acc(x: Any, v: Any) -> Any:
             return (-B * v - K * (x - x_c) - contact_force(x, v, k_e, x_e, c_e)) / J

@@ -13,7 +13,7 @@ from typing import Any
 
 import numpy as np
 
-from .._numeric import as_number, check_params
+from .._numeric import as_number, check_params, namespace
 
 __all__ = [
     "FreeSpace",
@@ -33,9 +33,9 @@ def series_stiffness(k_en: Any, k_sn: Any) -> Any:
     >>> series_stiffness(100.0, float("inf")), series_stiffness(100.0, 100.0)
     (100.0, 50.0)
     """
-    return as_number(
-        1.0 / (1.0 / np.asarray(k_en, dtype=float) + 1.0 / np.asarray(k_sn, dtype=float))
-    )
+    xp = namespace(k_en, k_sn)
+    k_e = 1.0 / (1.0 / xp.asarray(k_en, dtype=float) + 1.0 / xp.asarray(k_sn, dtype=float))
+    return as_number(k_e) if xp is np else k_e
 
 
 @dataclass(frozen=True, slots=True)
@@ -136,32 +136,36 @@ class Surface:
         """At a stiffness change with the tool at ``x``: with ``keep_force``, move the rest
         position so that the force is continuous (a layer of the new material begins at
         the tool's depth); otherwise the force jumps with the stiffness."""
+        xp = namespace(x, k_old, k_new)
         moved = (
-            np.asarray(self.params.keep_force)
+            xp.asarray(self.params.keep_force)
             & (k_old != k_new)
             & (k_old > 0)
             & (k_new > 0)
             & (x > self.x_e)
         )
-        if np.any(moved):
-            ratio = k_old / np.where(moved, k_new, 1.0)
-            self.x_e = as_number(np.where(moved, x - ratio * (x - self.x_e), self.x_e))
+        if xp is np and not np.any(moved):
+            return
+        ratio = k_old / xp.where(moved, k_new, 1.0)
+        x_e = xp.where(moved, x - ratio * (x - self.x_e), self.x_e)
+        self.x_e = as_number(x_e) if xp is np else x_e
 
-    def stiffness(self, t: Any, s: Any = 0.0) -> np.ndarray:
-        """Effective stiffness ``k_e`` (sensor in series) at times ``t`` and positions ``s``."""
+    def stiffness(self, t: Any, s: Any = 0.0) -> Any:
+        """Effective stiffness ``k_e`` (sensor in series) at times ``t`` and positions ``s``
+        (arrays of samples; or, for a batch of loops, one time and per-loop parameters)."""
         p = self.params
-        t = np.asarray(t, dtype=float)
-        k_en = np.full(np.broadcast(t, np.asarray(s)).shape, p.k_en)
+        xp = namespace(t, s)
+        t, s = xp.asarray(t, dtype=float), xp.asarray(s, dtype=float)
+        k_en = xp.asarray(p.k_en, dtype=float) + 0.0 * (t + s)
         for t_change, k in sorted(p.changes):
-            k_en = np.where(t >= t_change, k, k_en)
-        k_en = np.where(t >= p.jump_time, k_en * p.jump_ratio, k_en)
-        s = np.broadcast_to(np.asarray(s, dtype=float), k_en.shape)
+            k_en = xp.where(t >= t_change, k, k_en)
+        k_en = xp.where(t >= p.jump_time, k_en * p.jump_ratio, k_en)
         for s_min, s_max, k in reversed(p.strips):
-            k_en = np.where((s >= s_min) & (s < s_max), k, k_en)
+            k_en = xp.where((s >= s_min) & (s < s_max), k, k_en)
         k_e = series_stiffness(k_en, p.k_sn)
         for t0, t1 in p.absent:
-            k_e = np.where((t >= t0) & (t < t1), 0.0, k_e)
-        return as_number(k_e)
+            k_e = xp.where((t >= t0) & (t < t1), 0.0, k_e)
+        return as_number(k_e) if xp is np else k_e
 
     def coefficients(self, x: Any, v: Any, k_e: Any) -> tuple[Any, Any]:
         """``(k, c)`` of the regime at ``(x, v)`` (:func:`contact_coefficients`)."""

@@ -7,7 +7,7 @@ from typing import Any
 
 import numpy as np
 
-from .._numeric import check_params, lowpass_coefficients
+from .._numeric import check_params, lowpass_coefficients, namespace
 
 __all__ = ["ForceSensor", "ForceSensorParams"]
 
@@ -80,8 +80,7 @@ class ForceSensor:
         self._started = False
         self._u: Any = 0.0
         self._y: Any = 0.0
-        self._count = 0  # samples measured
-        self._past: Any = [0.0] * self._length if not self._n else np.zeros((self._length, self._n))
+        self._past: tuple[Any, ...] = ()  # the samples a delay needs, newest first
 
     def _noise_sample(self) -> Any:
         """The next noise sample (force units): a float, or one per loop."""
@@ -98,21 +97,36 @@ class ForceSensor:
             self._noise = (self._rngs[0].standard_normal(self.CHUNK) * std).tolist()[::-1]
         return self._noise.pop()
 
-    def measure(self, F: Any) -> Any:
-        """One sample of the measured force for the true force ``F`` (float or array)."""
+    def measure(self, F: Any, noise: Any = None) -> Any:
+        """One sample of the measured force for the true force ``F`` (float or array).
+
+        ``noise``: this sample's noise (force units), drawn from the seeded sequence when
+        None; a compiled engine draws it ahead (:meth:`noise_block`) and passes it in.
+        """
         p = self.params
         u = F + p.bias
         if self._noisy:
-            u = u + self._noise_sample()
+            u = u + (self._noise_sample() if noise is None else noise)
         if self._filtered:
             y = self._c * self._y + self._g * (u + self._u) if self._started else u
             self._u, self._y, self._started = u, y, True
-            u = np.where(np.asarray(p.omega_c) > 0, y, u) if self._partly else y
+            if self._partly:
+                xp = namespace(u)
+                u = xp.where(xp.asarray(p.omega_c) > 0, y, u)
+            else:
+                u = y
         if self._length == 1:
             return u
-        i, past = self._count, self._past
-        self._count += 1
-        past[i % self._length] = u
-        if self._n:
-            return past[np.maximum(i - p.delay, 0) % self._length, np.arange(self._n)]
-        return past[max(i - p.delay, 0) % self._length]
+        past = (u,) + self._past[:-1] if self._past else (u,) * self._length
+        self._past = past  # the last ``_length`` samples, newest first
+        if not self._n:
+            return past[p.delay]
+        xp = namespace(u)
+        return xp.stack(past)[xp.asarray(p.delay), xp.arange(self._n)]
+
+    def noise_block(self, samples: int) -> np.ndarray:
+        """The next ``samples`` noise samples, ``(samples, n)``: the sequence
+        :meth:`measure` would draw (zeros for a noiseless sensor)."""
+        if not self._noisy:
+            return np.zeros((samples, max(self._n, 1)))
+        return np.array([self._noise_sample() for _ in range(samples)]).reshape(samples, -1)
