@@ -175,7 +175,8 @@ class ServoAxis:
         ``table``: :meth:`regimes` of ``k_e`` (arrays), else taken from the cache."""
         surface, p = self.surface, self.params
         k, c = surface.coefficients(x, v, k_e)
-        f00, f01, f10, f11, g0, g1 = self._exact(k, c, k_e) if table is None else select(table, k, c)
+        coefficients = self._exact(k, c, k_e) if table is None else select(table, k, c)
+        f00, f01, f10, f11, g0, g1 = coefficients
         u = (p.K_m * x_c + k * surface.x_e) / p.J_m
         x1 = f00 * x + f01 * v + g0 * u
         v1 = f10 * x + f11 * v + g1 * u

@@ -117,7 +117,7 @@ class ForceSensor:
                 u = y
         if self._length == 1:
             return u
-        past = (u,) + self._past[:-1] if self._past else (u,) * self._length
+        past = (u, *self._past[:-1]) if self._past else (u,) * self._length
         self._past = past  # the last ``_length`` samples, newest first
         if not self._n:
             return past[p.delay]
