@@ -269,7 +269,8 @@ set = ["environment.changes=[]", "{velocity}"]
                 ["duration=3.0", "environment.changes=[]", velocity, f"environment.k_en={k_en}"],
             )
         )
-        assert row.final_k_v == pytest.approx(float(alone["k_v"][-1]), abs=1e-12)
+        # the compiled engine equals the scalar loop to 1e-9
+        assert row.final_k_v == pytest.approx(float(alone["k_v"][-1]), abs=1e-9)
         assert row.iae == pytest.approx(
             float(
                 np.sum(

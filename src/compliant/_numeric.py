@@ -22,6 +22,8 @@ __all__ = [
     "finite_output",
     "force_error",
     "namespace",
+    "on_host",
+    "repeat",
     "require_finite",
 ]
 
@@ -51,6 +53,27 @@ def namespace(*values: Any) -> Any:
 
         return jax.numpy
     return np
+
+
+def repeat(count: int, body: Any, state: Any) -> Any:
+    """``state = body(k, state)`` for ``k`` in ``range(count)``: a Python loop, or a
+    ``lax.fori_loop`` when ``state`` is traced (one body compiled, not ``count``)."""
+    if any(traced(s) for s in state):
+        from jax import lax
+
+        return lax.fori_loop(0, count, body, state)
+    for k in range(count):
+        state = body(k, state)
+    return state
+
+
+def on_host(function: Any, args: tuple[Any, ...], shape: tuple[int, ...]) -> Any:
+    """``function(*args)`` computed by numpy on the host, for traced ``args``: a compiled
+    loop calls it only when it needs it (scipy's matrix exponential, say)."""
+    import jax
+
+    out = jax.ShapeDtypeStruct(shape, np.float64)
+    return jax.pure_callback(lambda *a: function(*(np.asarray(v) for v in a)), out, *args)
 
 
 def require_finite(value: Any, name: str) -> None:

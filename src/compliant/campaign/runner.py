@@ -28,11 +28,13 @@ from .. import __version__
 from .._memory import require_memory
 from ..control.adaptive_compliance import TargetModel
 from ..control.registry import COMPENSATORS
+from ..control.stage import ControlStage
 from ..models import ForceSensor, ServoAxis, Surface
 from ..report.outputs import write_atomic
-from ..scenarios import Scenario, ScenarioError, signals, with_values
-from ..sim.batch import simulate_batch, stack_params
-from ..sim.metrics import metrics
+from ..scenarios import Scenario, ScenarioError, with_values
+from ..sim.batch import stack_params
+from ..sim.compiled import Loops, run_loops
+from ..sim.schedule import Schedule
 from .spec import Campaign
 
 __all__ = ["chunks_of", "run_campaign", "run_chunk"]
@@ -81,59 +83,73 @@ def _scenario(base: Scenario, campaign: Campaign, run: dict[str, Any]) -> Scenar
     return scenario
 
 
-def run_chunk(campaign: Campaign, runs: list[dict[str, Any]]) -> pd.DataFrame:
-    """Simulate one chunk (one controller) and return a row of metrics per run."""
-    base = campaign.base(runs[0]["controller"])
-    scenarios = [_scenario(base, campaign, r) for r in runs]
+def loops_of(scenarios: list[Scenario]) -> Loops:
+    """The loops of one-axis, unsupervised scenarios of one controller and one period and
+    duration, for :func:`compliant.sim.compiled.run_loops`: every parameter a scenario
+    sets becomes one value per loop, and the schedules stay parameters."""
     base = scenarios[0]
     if any(s.dt != base.dt or s.duration != base.duration for s in scenarios):
         raise ScenarioError(f"{base.name}: a chunk's runs must share dt and duration")
     entry = COMPENSATORS[base.controller_type]
     compensator = entry.compensator(stack_params([s.controller for s in scenarios]))
-    sig = [signals(s) for s in scenarios]
-    t = sig[0]["t"]
-    x_r = np.stack([g["x_r"] for g in sig], axis=1)
-    F_r = np.stack([g["F_r"] for g in sig], axis=1) if "F_r" in sig[0] else None
     surfaces = [s.surface for s in scenarios]
-    k_e = np.stack(
-        [
-            np.broadcast_to(Surface(p).stiffness(t, g["s"]), t.shape)
-            for p, g in zip(surfaces, sig, strict=True)
-        ],
-        axis=1,
-    )
+    for name in ("changes", "strips", "absent"):
+        if any(getattr(s, name) != getattr(surfaces[0], name) for s in surfaces):
+            raise ScenarioError(
+                f"{base.name}: environment.{name} differs between the runs of a chunk: "
+                f"vary environment.jump_ratio and jump_time instead"
+            )
     axis = ServoAxis(
         stack_params([s.axis for s in scenarios if s.axis is not None]),
-        Surface(stack_params(surfaces, ("x_e", "c_e", "keep_force"))),
+        Surface(stack_params(surfaces)),
         base.dt,
     )
-    x0 = np.array(
-        [s.reference.x0 if s.reference.x0 is not None else s.surface.x_e for s in scenarios]
+    refs = [s.reference for s in scenarios]
+
+    def column(items: list[Any], name: str) -> Any:
+        values = np.array([getattr(item, name) for item in items], dtype=float)
+        return values[0] if np.all(values == values[0]) else values
+
+    setpoints = [s.setpoint for s in scenarios if s.setpoint is not None]
+    schedule = Schedule(
+        **{name: column(refs, name) for name in ("x_r", "s0", "s_travel", "s_duration")},
+        F_r=column(setpoints, "F_r") if setpoints else None,
+        rise_time=column(setpoints, "rise_time") if setpoints else 0.0,
     )
-    sensor = ForceSensor(stack_params([s.sensor for s in scenarios]), base.dt)
-    out = simulate_batch(compensator, axis, sensor, k_e=k_e, x_r=x_r, F_r=F_r, x0=x0)
-    if F_r is not None:
-        target = F_r
-    elif "F_m" in out:
-        target = out["F_m"]
-    else:
-        target = np.stack(
-            [
-                TargetModel(
-                    s.target.tau_m, s.target.k_m, s.target.k_d, s.target.k_s, s.dt
-                ).response(x_r[:, i] - s.surface.x_e)
-                for i, s in enumerate(scenarios)
-                if s.target
-            ],
-            axis=1,
-        )
-    rows = []
-    for i, run in enumerate(runs):
-        row = {**run, **metrics(t, out["F"][:, i], target[:, i])}
-        for gain in compensator.gains:
-            row[f"final_{gain}"] = float(out[gain][-1, i])
-        rows.append(row)
-    return pd.DataFrame(rows)
+    target: Any = "setpoint" if setpoints else "law"
+    if not setpoints and "F_m" not in compensator.signal_names:
+        targets = [s.target for s in scenarios]
+        if any(t is None for t in targets):
+            raise ScenarioError(f"{base.name}: a compliance run needs a [target] to be judged")
+        tau_m, k_m, k_d, k_s = (column(targets, f) for f in ("tau_m", "k_m", "k_d", "k_s"))
+        target = TargetModel(tau_m, k_m, k_d, k_s, base.dt)
+    x0 = np.array(
+        [r.x0 if r.x0 is not None else s.x_e for r, s in zip(refs, surfaces, strict=True)]
+    )
+    return Loops(
+        ControlStage(compensator),
+        axis,
+        ForceSensor(stack_params([s.sensor for s in scenarios]), base.dt),
+        schedule,
+        base.samples,
+        x0,
+        target,
+    )
+
+
+def run_chunk(campaign: Campaign, runs: list[dict[str, Any]]) -> pd.DataFrame:
+    """Simulate one chunk (one controller) and return a row of metrics per run."""
+    base = campaign.base(runs[0]["controller"])
+    loops = loops_of([_scenario(base, campaign, r) for r in runs])
+    out = run_loops(loops)
+    names = ("stable", "rise_time", "settling_time", "overshoot", "steady_state_error")
+    columns = {name: out[name] for name in (*names, "peak_force", "iae")}
+    for gain in loops.stage.gains:
+        columns[f"final_{gain}"] = out["final"][gain]
+    frame = pd.DataFrame(runs)
+    for name, values in columns.items():
+        frame[name] = np.asarray(values, dtype=bool if name == "stable" else float)
+    return frame
 
 
 IDENTITY_KEY = b"compliant.chunk"

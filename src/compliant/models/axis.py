@@ -14,12 +14,13 @@ changes is integrated again by RK4 sub-steps that re-evaluate the regime at ever
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import partial
 from typing import Any
 
 import numpy as np
 import scipy.linalg
 
-from .._numeric import check_params, namespace, require_finite
+from .._numeric import check_params, namespace, on_host, repeat, require_finite
 from .environment import Surface, contact_force
 
 __all__ = ["ServoAxis", "ServoAxisParams"]
@@ -75,29 +76,29 @@ class ServoAxisParams:
         return self.b * k_e / self.b_prime(k_e)
 
 
-def transition(J_m: Any, B_m: Any, K_m: Any, k: Any, c: Any, dt: float) -> Any:
+def transition(J_m: Any, B_m: Any, K_m: Any, k: Any, c: Any, dt: float) -> np.ndarray:
     """The exact one-period map of (1) in contact regime ``(k, c)``, ``x_c`` held.
 
     ``[x, x']`` one period later is ``[[f00, f01], [f10, f11]] [x, x'] + [g0, g1] u`` with
     ``u = (K_m x_c + k x_e)/J_m``; returns ``(..., 6)``: ``f00, f01, f10, f11, g0, g1``,
-    the matrix exponential of the augmented system (arrays: one per loop, batched; JAX
-    arrays while a compiled engine traces it).
+    the matrix exponential of the augmented system (arrays: one per loop, batched).
     """
-    xp = namespace(J_m, B_m, K_m, k, c)
-    zero = xp.zeros(xp.broadcast_shapes(*(xp.shape(a) for a in (J_m, B_m, K_m, k, c))))
-    one = zero + 1.0
-    rows = [[zero, one, zero], [-(K_m + k) / J_m + zero, -(B_m + c) / J_m + zero, one]]
-    M = xp.stack([xp.stack(rows[0], -1), xp.stack(rows[1], -1), xp.stack([zero] * 3, -1)], -2)
-    E = scipy.linalg.expm(M * dt) if xp is np else _jax_expm(M * dt)
-    return xp.stack(
+    shape = np.broadcast(J_m, B_m, K_m, k, c).shape
+    M = np.zeros((*shape, 3, 3))
+    M[..., 0, 1] = 1.0
+    M[..., 1, 0] = -(K_m + k) / J_m
+    M[..., 1, 1] = -(B_m + c) / J_m
+    M[..., 1, 2] = 1.0
+    E = scipy.linalg.expm(M * dt)
+    return np.stack(
         [E[..., 0, 0], E[..., 0, 1], E[..., 1, 0], E[..., 1, 1], E[..., 0, 2], E[..., 1, 2]], -1
     )
 
 
-def _jax_expm(M: Any) -> Any:
-    from jax.scipy.linalg import expm
-
-    return expm(M)
+def _regimes(k_e: Any, J_m: Any, B_m: Any, K_m: Any, c_e: Any, dt: float) -> np.ndarray:
+    zero = k_e * 0.0
+    regimes = ((zero, zero), (k_e, c_e + zero), (k_e, zero))
+    return np.stack([transition(J_m, B_m, K_m, k, c, dt) for k, c in regimes])
 
 
 def select(table: Any, k: Any, c: Any) -> tuple[Any, ...]:
@@ -157,12 +158,13 @@ class ServoAxis:
 
     def regimes(self, k_e: Any) -> Any:
         """``(3, n, 6)``: the one-period maps of every loop free, in contact moving in
-        (``c_e``) and in contact moving out, for stiffnesses ``k_e``."""
+        (``c_e``) and in contact moving out, for stiffnesses ``k_e`` (computed by scipy,
+        on the host when a compiled loop asks)."""
         p = self.params
-        zero = k_e * 0.0
-        regimes = ((zero, zero), (k_e, self.surface.params.c_e + zero), (k_e, zero))
-        xp = namespace(k_e)
-        return xp.stack([transition(p.J_m, p.B_m, p.K_m, k, c, self.dt) for k, c in regimes])
+        args = (k_e, p.J_m, p.B_m, p.K_m, self.surface.params.c_e)
+        if namespace(*args) is np:
+            return _regimes(*args, dt=self.dt)
+        return on_host(partial(_regimes, dt=self.dt), args, (3, *np.shape(k_e), 6))
 
     def acceleration(self, x: Any, v: Any, x_c: Any, k_e: Any) -> Any:
         """``x''`` from (1) with the surface's force at ``(x, v)``."""
@@ -215,7 +217,8 @@ class ServoAxis:
         def acc(x: Any, v: Any) -> Any:
             return (-B * v - K * (x - x_c) - contact_force(x, v, k_e, x_e, c_e)) / J
 
-        for _ in range(self.RK4_SUBSTEPS):
+        def substep(_: int, state: tuple[Any, Any]) -> tuple[Any, Any]:
+            x, v = state
             a1 = acc(x, v)
             a2 = acc(x + 0.5 * h * v, v + 0.5 * h * a1)
             v2 = v + 0.5 * h * a1
@@ -225,4 +228,6 @@ class ServoAxis:
             v4 = v + h * a3
             x = x + h * (v + 2.0 * v2 + 2.0 * v3 + v4) / 6.0
             v = v + h * (a1 + 2.0 * a2 + 2.0 * a3 + a4) / 6.0
-        return x, v
+            return x, v
+
+        return repeat(self.RK4_SUBSTEPS, substep, (x, v))

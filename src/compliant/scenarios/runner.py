@@ -26,6 +26,7 @@ from ..models import (
     WorldModelProbe,
 )
 from ..sim import Result, simulate
+from ..sim.schedule import setpoint_at, tangent_at
 from .schema import Scenario, ScenarioError, with_values
 
 __all__ = [
@@ -74,16 +75,14 @@ def signals(scenario: Scenario) -> dict[str, np.ndarray]:
     """Sample times ``t``, normal reference ``x_r``, tangent position ``s`` and ``F_r``."""
     t = np.arange(scenario.samples) * scenario.dt
     ref = scenario.reference
-    phase = np.minimum(t / ref.s_duration, 1.0)
     out = {
         "t": t,
         "x_r": np.full_like(t, ref.x_r),
-        "s": ref.s0 + ref.s_travel * (1.0 - np.cos(np.pi * phase)) / 2.0,
+        "s": tangent_at(t, ref.s0, ref.s_travel, ref.s_duration),
     }
     if scenario.setpoint is not None:
         sp = scenario.setpoint
-        ramp = np.minimum(t / sp.rise_time, 1.0) if sp.rise_time > 0 else np.ones_like(t)
-        out["F_r"] = sp.F_r * (1.0 - np.cos(np.pi * ramp)) / 2.0
+        out["F_r"] = setpoint_at(t, sp.F_r, sp.rise_time)
     return out
 
 

@@ -8,7 +8,9 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["SANITY_CRITERION", "STABILITY_CRITERION", "judge", "metrics", "verdict"]
+from .._numeric import namespace
+
+__all__ = ["SANITY_CRITERION", "STABILITY_CRITERION", "Streaming", "judge", "metrics", "verdict"]
 
 STABILITY_CRITERION = (
     "unstable if a signal is non-finite, if |F| exceeds 10 times the largest target, if the "
@@ -136,3 +138,112 @@ def verdict(columns: dict[str, np.ndarray], meta: dict[str, Any]) -> dict[str, A
         "stability_criterion": STABILITY_CRITERION,
         "sanity_criterion": SANITY_CRITERION,
     }
+
+
+class Streaming:
+    """:func:`metrics` of ``n`` runs of ``samples`` samples, kept one sample at a time.
+
+    For an engine that keeps no traces: :meth:`update` folds one sample of every run into
+    a few numbers per run (peaks, first and last band crossings, running sums of the
+    steady error and the IAE, the error's range in the two windows the stability test
+    judges), so memory grows with the runs, not with runs x samples. ``target_final``:
+    each run's target at its last sample, known before the run (it is carried in the
+    state). The state is a dict of arrays (numpy, or JAX inside a compiled loop).
+    :func:`metrics` reports ``stable`` as ``judge(...) is True``, which needs no count of
+    the error's crossings, so none is kept. ``tests/compiled_test.py`` checks
+    :meth:`finish` against :func:`metrics`.
+    """
+
+    def __init__(self, samples: int, dt: float, target_final: Any, *, contact: bool = True):
+        self.samples, self.dt, self.contact = samples, dt, contact
+        self.target_final = np.asarray(target_final, dtype=float)
+        self.before = int(0.6 * samples)  # the windows of judge()
+        self.tail = int(0.8 * samples)
+        self.steady = int(0.9 * samples)  # the steady error's window
+
+    def start(self) -> dict[str, np.ndarray]:
+        """The state before the first sample."""
+        n = self.target_final.shape[0]
+        inf, never = np.full(n, np.inf), np.full(n, self.samples)
+        zero = np.zeros(n)
+        return {
+            "target_final": self.target_final,
+            "finite": np.ones(n, dtype=bool),
+            "peak_abs_F": zero,
+            "peak_abs_target": zero,
+            "peak_F": -inf,
+            "first10": never,
+            "first90": never,
+            "last_out": np.full(n, -1),
+            "steady_sum": zero,
+            "iae_sum": zero,
+            "abs_error": zero,
+            "lost": np.zeros(n, dtype=bool),
+            "tail_min": inf,
+            "tail_max": -inf,
+            "before_min": inf,
+            "before_max": -inf,
+        }
+
+    def update(self, acc: dict[str, Any], i: Any, F: Any, target: Any) -> dict[str, Any]:
+        """The state after sample ``i``: force ``F`` and target of every run."""
+        xp = namespace(F, i)
+        T, never = acc["target_final"], self.samples
+        error = F - target
+        abs_error = xp.abs(error)
+        tail, before = i >= self.tail, (i >= self.before) & (i < self.tail)
+
+        def first(name: str, reached: Any) -> Any:
+            return xp.where((acc[name] == never) & reached, i, acc[name])
+
+        def window(inside: Any, name: str) -> dict[str, Any]:
+            low, high = acc[f"{name}_min"], acc[f"{name}_max"]
+            return {
+                f"{name}_min": xp.where(inside, xp.minimum(low, error), low),
+                f"{name}_max": xp.where(inside, xp.maximum(high, error), high),
+            }
+
+        return {
+            "target_final": T,
+            "finite": acc["finite"] & xp.isfinite(F),
+            "peak_abs_F": xp.maximum(acc["peak_abs_F"], xp.abs(F)),
+            "peak_abs_target": xp.maximum(acc["peak_abs_target"], xp.abs(target)),
+            "peak_F": xp.maximum(acc["peak_F"], F),
+            "first10": first("first10", 0.1 * T <= F),
+            "first90": first("first90", 0.9 * T <= F),
+            "last_out": xp.where(xp.abs(F - T) > 0.02 * xp.abs(T), i, acc["last_out"]),
+            "steady_sum": acc["steady_sum"] + xp.where(i >= self.steady, error, 0.0),
+            "iae_sum": acc["iae_sum"] + xp.where(i > 0, abs_error + acc["abs_error"], 0.0),
+            "abs_error": abs_error,
+            "lost": acc["lost"] | (tail & (F <= 0.0)),
+            **window(tail, "tail"),
+            **window(before, "before"),
+        }
+
+    def finish(self, acc: dict[str, Any]) -> dict[str, np.ndarray]:
+        """The metrics of every run (arrays of ``n``) from the state after the last sample."""
+        a = {k: np.asarray(v) for k, v in acc.items()}
+        T, n, dt = a["target_final"], self.samples, self.dt
+        finite = a["finite"]
+        blown = a["peak_abs_F"] > 10 * np.maximum(a["peak_abs_target"], 1e-12)
+        lost = self.contact & (T > 0) & a["lost"]
+        late = a["tail_max"] - a["tail_min"]
+        moving = (late > 0.05 * np.abs(T)) & (late > 0.95 * (a["before_max"] - a["before_min"]))
+        found = (a["first10"] < n) & (a["first90"] < n)
+        last = a["last_out"]
+        with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
+            values = {
+                "rise_time": np.where(found, a["first90"] * dt - a["first10"] * dt, np.inf),
+                "settling_time": np.where(
+                    last < 0, 0.0, np.where(last == n - 1, np.inf, (last + 1) * dt)
+                ),
+                "overshoot": np.where(
+                    T != 0, np.maximum(0.0, (a["peak_F"] - T) / np.abs(T) * 100.0), 0.0
+                ),
+                "steady_state_error": a["steady_sum"] / (n - self.steady),
+                "peak_force": a["peak_F"],
+                "iae": a["iae_sum"] * dt / 2,
+            }
+        out: dict[str, np.ndarray] = {"stable": finite & ~blown & ~lost & ~moving}
+        out.update({name: np.where(finite, v, np.nan) for name, v in values.items()})
+        return out

@@ -1,0 +1,376 @@
+"""The compiled engine: ``n`` one-axis loops stepped together by JAX, the campaigns' engine.
+
+One control period of every loop is the loop of :func:`compliant.sim.simulate` run on
+arrays: the surface's schedule and force, the sensor, the control stage
+(:class:`compliant.control.ControlStage`) and the servo axis, the same objects, written
+against an array namespace (:func:`compliant._numeric.namespace`), traced once and
+compiled by XLA (``jax.jit`` of ``lax.scan`` over time, arrays over loops). What this
+module adds is only what a compiled loop needs around them:
+
+- the models' changing attributes (the law's state, the sensor's filter and delay line,
+  the surface's rest position, the axis's state) are carried from one period to the
+  next as arrays, and bound to the objects while they are traced;
+- the schedules (stiffness, reference, setpoint) are evaluated each period
+  (:class:`compliant.sim.schedule.Schedule`), not stored;
+- the axis's regime maps are recomputed only in a period where some stiffness changed,
+  and the few loops whose contact regime changes inside a period are integrated by the
+  axis's own RK4 sub-steps, gathered ``GATHER`` at a time;
+- the metrics are kept as the loops run (:class:`compliant.sim.metrics.Streaming`), so
+  memory grows with the loops, not with loops x samples: about ``BYTES_PER_LOOP`` per loop
+  (plus, for a noisy sensor, ``8 block`` bytes per loop for its noise drawn ahead).
+
+The first sample is traced apart (a law's first sample differs: nothing to integrate
+yet); every later one shares one compiled body. ``tests/compiled_test.py`` checks the
+engine against the scalar loop to 1e-9 on every built-in one-axis scenario it takes.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+from contextlib import contextmanager
+from dataclasses import dataclass, fields
+from functools import cache
+from typing import Any
+
+import numpy as np
+
+from ..control.adaptive_compliance import TargetModel
+from ..control.stage import ControlStage
+from ..models import ForceSensor, ServoAxis
+from .metrics import Streaming
+from .schedule import Schedule
+
+__all__ = ["BYTES_PER_LOOP", "Loops", "run_loops"]
+
+#: Loops integrated by RK4 together when their regime changes inside a period.
+GATHER = 64
+#: Memory per loop while a chunk runs (its carried state, its schedule and its metrics,
+#: with XLA's working copies): a generous bound, measured on a 100,000-loop chunk.
+BYTES_PER_LOOP = 4096
+
+
+@dataclass
+class Loops:
+    """The ``n`` loops of a chunk: models with per-loop parameters (as for
+    :func:`compliant.sim.batch.simulate_batch`) and what each run is asked to do.
+
+    ``target``: where the judged target force comes from: ``"setpoint"`` (admittance),
+    ``"law"`` (the law's own target ``F_m``), or a
+    :class:`compliant.control.adaptive_compliance.TargetModel` of the reference
+    penetration (a compliance law judged against target dynamics).
+    """
+
+    stage: ControlStage
+    axis: ServoAxis
+    sensor: ForceSensor
+    schedule: Schedule
+    samples: int
+    x0: np.ndarray
+    target: Any = "setpoint"
+
+
+def _jax() -> Any:
+    import jax
+
+    jax.config.update("jax_enable_x64", True)  # the models' arithmetic is float64
+    return jax
+
+
+class _Bound:
+    """The models' changing attributes, as a dict of arrays (a JAX pytree) to carry."""
+
+    def __init__(self, loops: Loops, n: int) -> None:
+        self.loops, self.n = loops, n
+        law = loops.stage.law
+        self.state_names = tuple(f.name for f in fields(law.state) if f.name != "steps")
+        sensor = loops.sensor
+        self.sensor_names = tuple(
+            name for name, on in (("_u", sensor._filtered), ("_y", sensor._filtered)) if on
+        )
+
+    def read(self) -> dict[str, Any]:
+        loops, n = self.loops, self.n
+        law, sensor = loops.stage.law, loops.sensor
+
+        def full(value: Any) -> np.ndarray:
+            return np.broadcast_to(np.asarray(value, dtype=float), (n,)).copy()
+
+        return {
+            "law": {name: full(getattr(law.state, name)) for name in self.state_names},
+            "x_f": full(loops.stage.x_f),
+            "sensor": {name: full(getattr(sensor, name)) for name in self.sensor_names},
+            "past": tuple(full(p) for p in sensor._past),
+            "x_e": full(loops.axis.surface.x_e),
+        }
+
+    def bind(self, carry: dict[str, Any], started: bool) -> None:
+        loops = self.loops
+        law, sensor = loops.stage.law, loops.sensor
+        for name, value in carry["law"].items():
+            setattr(law.state, name, value)
+        law.state.steps = int(started)
+        loops.stage.x_f = carry["x_f"]
+        for name, value in carry["sensor"].items():
+            setattr(sensor, name, value)
+        sensor._started = started
+        sensor._past = tuple(carry["past"])
+        loops.axis.surface.x_e = carry["x_e"]
+
+    def saved(self) -> Any:
+        """A context that puts back every attribute :meth:`bind` sets (after tracing)."""
+        loops = self.loops
+        law, sensor, surface = loops.stage.law, loops.sensor, loops.axis.surface
+        owners = [
+            (law.state, (*self.state_names, "steps")),
+            (loops.stage, ("x_f",)),
+            (sensor, (*self.sensor_names, "_started", "_past")),
+            (surface, ("x_e",)),
+        ]
+        return _attributes([(o, n) for o, names in owners for n in names])
+
+    def take(self) -> dict[str, Any]:
+        """The attributes after a traced period (the same structure as :meth:`read`)."""
+        loops = self.loops
+        law, sensor = loops.stage.law, loops.sensor
+        return {
+            "law": {name: getattr(law.state, name) for name in self.state_names},
+            "x_f": loops.stage.x_f,
+            "sensor": {name: getattr(sensor, name) for name in self.sensor_names},
+            "past": tuple(sensor._past),
+            "x_e": loops.axis.surface.x_e,
+        }
+
+
+def _final_target(loops: Loops, x_e: np.ndarray) -> np.ndarray:
+    """Each run's target at its last sample (the metrics' band is about it)."""
+    stage, schedule, samples = loops.stage, loops.schedule, loops.samples
+    n = len(x_e)
+    if loops.target == "setpoint":
+        t_end = (samples - 1) * stage.dt
+        return np.broadcast_to(schedule.at(t_end)[2], (n,)).astype(float)
+    model = stage.law.target if loops.target == "law" else loops.target  # type: ignore[attr-defined]
+    x_r = np.broadcast_to(schedule.x_r, (n,)).astype(float) - x_e  # the penetration (62)
+    full = [np.broadcast_to(v, (n,)).astype(float) for v in (model._c, model._g, model.d0)]
+    return np.asarray(_target_response(samples)(*full, x_r))
+
+
+@cache
+def _target_response(samples: int) -> Any:
+    """``F_m`` at the last of ``samples`` samples of a constant reference, by the target
+    model's own recursion (:class:`TargetModel`), compiled once per length."""
+    jax = _jax()
+
+    def final(c: Any, g: Any, d0: Any, x_r: Any) -> Any:
+        model = object.__new__(TargetModel)
+        model._c, model._g, model.d0 = c, g, d0
+
+        def advance(z: Any, _: Any) -> tuple[Any, None]:
+            return model.advance(z, x_r, x_r), None
+
+        z = jax.lax.scan(advance, jax.numpy.zeros_like(x_r), None, length=samples - 1)[0]
+        return d0 * x_r + z
+
+    return jax.jit(final)
+
+
+class _Parameters:
+    """Every number of the models that a compiled loop reads (parameters, derived
+    constants, schedules), found by walking the models, so that one compiled loop serves
+    every chunk of the same structure: the numbers are its arguments, and what is not a
+    number (a flag, a form, an integer delay) is part of its cache key."""
+
+    def __init__(self, loops: Loops) -> None:
+        law, axis, sensor = loops.stage.law, loops.axis, loops.sensor
+        owners: list[tuple[Any, tuple[str, ...]]] = [
+            (law, tuple(k for k in vars(law) if k not in ("params", "state", "target"))),
+            (law.params, _field_names(law.params)),
+            (axis.params, _field_names(axis.params)),
+            (axis.surface.params, _field_names(axis.surface.params)),
+            (sensor, ("_c", "_g")),
+            (sensor.params, _field_names(sensor.params)),
+            (loops.schedule, _field_names(loops.schedule)),
+        ]
+        for model in (getattr(law, "target", None), loops.target):
+            if model is not None and not isinstance(model, str):
+                owners.append((model, tuple(vars(model))))
+        self.slots: list[tuple[Any, str]] = []
+        self.values: list[Any] = []
+        key: list[Any] = [type(law).__name__, loops.samples, len(loops.x0), str(loops.target)]
+        for owner, names in owners:
+            for name in names:
+                value = getattr(owner, name)
+                if isinstance(value, np.ndarray) or (
+                    isinstance(value, float) and not isinstance(value, bool)
+                ):
+                    self.slots.append((owner, name))
+                    self.values.append(value)
+                    key.append((name, np.shape(value), np.asarray(value).dtype.str))
+                else:
+                    key.append((name, repr(value)))
+        key += [sensor._noisy, sensor._filtered, sensor._partly, sensor._length, axis.dt]
+        self.key = tuple(key)
+
+    def substituted(self, values: list[Any]) -> Any:
+        """A context in which the models read ``values`` (tracers) instead of theirs."""
+        return _attributes(self.slots, values)
+
+
+@contextmanager
+def _attributes(slots: list[tuple[Any, str]], values: list[Any] | None = None) -> Iterator[None]:
+    """Set the attributes ``slots`` (``(owner, name)``) to ``values`` for the context,
+    and put back what they were after it (frozen dataclasses included)."""
+    saved = [getattr(owner, name) for owner, name in slots]
+    try:
+        for (owner, name), value in zip(slots, values or (), strict=values is not None):
+            object.__setattr__(owner, name, value)
+        yield
+    finally:
+        for (owner, name), value in zip(slots, saved, strict=True):
+            object.__setattr__(owner, name, value)
+
+
+def _field_names(obj: Any) -> tuple[str, ...]:
+    return tuple(f.name for f in fields(obj))
+
+
+#: Compiled loops by structure (:class:`_Parameters`), kept for the process's life.
+_COMPILED: dict[Any, Any] = {}
+
+
+def run_loops(loops: Loops, record: tuple[str, ...] = ()) -> dict[str, Any]:
+    """Run the loops; returns the metrics of every run (arrays of ``n``, as
+    :func:`compliant.sim.metrics.metrics` names them), ``final`` (the law's state at the
+    end, per field), ``rk4_periods`` and, for each name in ``record`` (``x``, ``v``,
+    ``F``, ``F_meas``, ``x_c``, ``x_f`` or a law's signal), its trace ``(samples, n)``:
+    for tests; a campaign records nothing."""
+    stage, axis, sensor = loops.stage, loops.axis, loops.sensor
+    if stage.supervisor is not None:
+        raise TypeError("the compiled engine runs unsupervised loops")
+    samples, n = loops.samples, len(loops.x0)
+    stage.reset()
+    axis.surface.reset()
+    sensor.reset()
+    x_e = np.broadcast_to(np.asarray(axis.surface.params.x_e, dtype=float), (n,))
+    streaming = Streaming(samples, stage.dt, _final_target(loops, x_e))
+    noisy = sensor._noisy
+    block = samples - 1 if not noisy else max(1, min(samples - 1, 2**21 // max(n, 1)))
+    parameters = _Parameters(loops)
+    key = (parameters.key, tuple(record), block)
+    if key not in _COMPILED:
+        _COMPILED[key] = _compile(loops, parameters, streaming, record)
+    first, rest = _COMPILED[key]
+    carry = {
+        **_Bound(loops, n).read(),
+        "x": np.asarray(loops.x0, dtype=float),
+        "v": np.zeros(n),
+        "k_e": np.zeros(n),
+        "table": np.zeros((3, n, 6)),
+        "z": np.zeros(n),
+        "metrics": streaming.start(),
+        "rk4": np.zeros((), dtype=np.int64),
+    }
+
+    def noise(count: int) -> Any:
+        return sensor.noise_block(count) if noisy else np.zeros(count)
+
+    values = parameters.values
+    carry, rec0 = first(carry, noise(1)[0], values)
+    records = [{k: np.asarray(v)[None] for k, v in rec0.items()}]
+    done = 1
+    while done < samples:
+        count = min(block, samples - done)
+        carry, rec = rest(carry, np.arange(done, done + count), noise(count), values)
+        records.append({k: np.asarray(v) for k, v in rec.items()})
+        done += count
+    sensor.reset()  # its noise sequence was drawn ahead
+    out: dict[str, Any] = streaming.finish(carry["metrics"])
+    out["final"] = {name: np.asarray(v) for name, v in carry["law"].items()}
+    out["rk4_periods"] = int(carry["rk4"])
+    for name in record:
+        out[name] = np.concatenate([r[name] for r in records])
+    return out
+
+
+def _compile(
+    loops: Loops, parameters: _Parameters, streaming: Streaming, record: tuple[str, ...]
+) -> tuple[Any, Any]:
+    """The first period and a block of later ones, compiled for loops of this structure
+    (traced with ``loops``' objects, which read the parameters given as arguments)."""
+    jax = _jax()
+    jnp, lax = jax.numpy, jax.lax
+    stage, axis, sensor = loops.stage, loops.axis, loops.sensor
+    surface, dt, n = axis.surface, stage.dt, len(loops.x0)
+    bound = _Bound(loops, n)
+    target_kind = loops.target if isinstance(loops.target, str) else "model"
+
+    def rk4(x: Any, v: Any, x_c: Any, k_e: Any, x1: Any, v1: Any, changed: Any) -> Any:
+        """Replace ``(x1, v1)`` of the ``changed`` loops by the axis's RK4 sub-steps."""
+
+        def gather(state: Any) -> Any:
+            x1, v1, left = state
+            idx = jnp.nonzero(left, size=GATHER, fill_value=n)[0]
+            safe = jnp.where(idx < n, idx, 0)
+            xr, vr = axis._rk4(x[safe], v[safe], x_c[safe], k_e[safe], safe, n)
+            x1 = x1.at[idx].set(xr, mode="drop")
+            v1 = v1.at[idx].set(vr, mode="drop")
+            return x1, v1, left.at[idx].set(False, mode="drop")
+
+        return lax.while_loop(lambda s: jnp.any(s[2]), gather, (x1, v1, changed))[:2]
+
+    def period(carry: dict[str, Any], i: Any, noise: Any, started: bool) -> Any:
+        bound.bind(carry, started)
+        t = i * dt
+        x, v = carry["x"], carry["v"]
+        x_e = surface.params.x_e + 0.0 * x  # the nominal surface, as the loop knows it
+        x_r, s, F_r = loops.schedule.at(t)
+        k_e = surface.stiffness(t, s) + 0.0 * x
+        if started:
+            surface.change(x, carry["k_e"], k_e)
+            table = lax.cond(
+                jnp.any(k_e != carry["k_e"]), axis.regimes, lambda _: carry["table"], k_e
+            )
+        else:
+            table = axis.regimes(k_e)
+        F = surface.force(x, v, k_e)
+        F_meas = sensor.measure(F, noise)
+        x_c = stage.step(F_meas, F_r=F_r, x_r=x_r, v=v, x_e=x_e)
+        z = carry["z"]
+        if target_kind == "setpoint":
+            target = F_r
+        elif target_kind == "law":
+            target = stage.state.F_m
+        else:
+            model = loops.target
+            z = model.advance(z, x_r - x_e, x_r - x_e) if started else z
+            target = model.d0 * (x_r - x_e) + z
+        x1, v1, changed = axis.propagate(x, v, x_c, k_e, table)
+        x1, v1 = rk4(x, v, x_c, k_e, x1, v1, changed)
+        out = {
+            **bound.take(),
+            "x": x1,
+            "v": v1,
+            "k_e": k_e,
+            "table": table,
+            "z": z,
+            "metrics": streaming.update(carry["metrics"], i, F, target),
+            "rk4": carry["rk4"] + jnp.sum(changed),
+        }
+        traces = {"x": x, "v": v, "F": F, "F_meas": F_meas, "x_c": x_c, "x_f": stage.x_f}
+        state = stage.state
+        rec = {name: traces[name] if name in traces else getattr(state, name) for name in record}
+        return out, rec
+
+    def traced(function: Any) -> Any:
+        def run(*args: Any) -> Any:  # the objects hold tracers only while traced
+            with bound.saved(), parameters.substituted(args[-1]):
+                return function(*args[:-1])
+
+        return jax.jit(run)
+
+    def first(carry: Any, noise: Any) -> Any:
+        return period(carry, jnp.asarray(0), noise, False)
+
+    def rest(carry: Any, i: Any, noise: Any) -> Any:
+        return lax.scan(lambda c, xs: period(c, xs[0], xs[1], True), carry, (i, noise))
+
+    return traced(first), traced(rest)

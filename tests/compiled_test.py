@@ -1,0 +1,149 @@
+"""The compiled engine against the scalar loop, and its streaming metrics against metrics()."""
+
+import math
+
+import numpy as np
+import pytest
+
+from compliant.campaign.runner import loops_of
+from compliant.control.registry import COMPENSATORS
+from compliant.scenarios import builtin_names, load, run, with_values
+from compliant.sim.compiled import run_loops
+from compliant.sim.metrics import Streaming, metrics
+
+RECORDED = ("F", "x_f", "x_c")
+
+
+def cases_of(name):
+    scenario = load(name)
+    if scenario.sweep is None:
+        return [scenario]
+    key, values = scenario.sweep
+    return [with_values(scenario, {key: v}) for v in values]
+
+
+def one_axis_unsupervised():
+    names = []
+    for name in builtin_names():
+        s = load(name)
+        plain = s.proximity is None and s.supervisor is None and not s.faults.active
+        if s.axis is not None and plain:
+            names.append(name)
+    return names
+
+
+def assert_same_runs(scenarios, atol=1e-9):
+    out = run_loops(loops_of(scenarios), record=RECORDED)
+    for i, scenario in enumerate(scenarios):
+        scalar = run(scenario)
+        for name in RECORDED:
+            np.testing.assert_allclose(out[name][:, i], scalar[name], rtol=0, atol=atol)
+        expected = metrics(scalar["t"], scalar["F"], scalar["F_target"])
+        for name, value in expected.items():
+            got = out[name][i]
+            if isinstance(value, bool):
+                assert bool(got) == value, f"{scenario.name}: {name}"
+            else:
+                assert got == pytest.approx(value, rel=1e-9, abs=1e-9, nan_ok=True), name
+    return out
+
+
+def test_the_built_in_scenarios_it_takes_are_those_it_should():
+    assert set(one_axis_unsupervised()) == {"paper-6.1", "paper-6.2", "adaptive-pid"}
+
+
+@pytest.mark.parametrize("name", one_axis_unsupervised())
+def test_built_in_scenarios_equal_the_scalar_loop(name):
+    assert_same_runs(cases_of(name))
+
+
+def random_case(name, rng):
+    """A scenario of compensator ``name`` with a perturbed example, a random surface with a
+    force-continuous stiffness change, and, half the time, a noisy, filtered, late sensor."""
+    entry = COMPENSATORS[name]
+    admittance = entry.compensator.mode == "admittance"
+    base = load("paper-6.1" if admittance else "paper-6.2")
+    example = {
+        k: v * rng.uniform(0.8, 1.2) if isinstance(v, float) else v
+        for k, v in entry.example.items()
+    }
+    k_en = float(10 ** rng.uniform(0.5, 1.5))  # where every example is stable
+    values = {
+        "duration": 2.0,
+        "controller": {"type": name, **example},
+        "environment.k_en": k_en,
+        "environment.c_e": float(rng.choice([0.0, 2.0])),
+        "environment.jump_time": float(rng.uniform(0.5, 1.5)),
+        "environment.jump_ratio": float(rng.uniform(0.5, 2.0)),
+        "environment.keep_force": bool(rng.random() < 0.7),
+    }
+    if rng.random() < 0.5:
+        values["sensor"] = {
+            "noise_std": 0.05,
+            "seed": int(rng.integers(100)),
+            "omega_c": 300.0,
+            "delay": int(rng.integers(0, 3)),
+        }
+    if not admittance and "F_m" not in entry.compensator.signal_names:
+        values["target"] = {"tau_m": 0.2, "k_m": 50.0, "k_d": 0.05}
+    return with_values(base, values)
+
+
+@pytest.mark.parametrize("name", sorted(COMPENSATORS))
+def test_every_compensator_equals_the_scalar_loop_on_random_loops(name):
+    rng = np.random.default_rng(sum(map(ord, name)))
+    assert_same_runs([random_case(name, rng) for _ in range(4)])
+
+
+def traces(rng):
+    """Force traces that exercise every branch of the metrics."""
+    t = np.arange(2001) * 1e-3
+    target = np.full_like(t, 10.0)
+    settle = 10 * (1 - np.exp(-t / 0.2) * np.cos(9 * t))
+    grow = 10 + 0.2 * np.exp(t) * np.sin(60 * t)
+    lost = settle.copy()
+    lost[1900] = 0.0
+    nan = settle.copy()
+    nan[700] = math.nan
+    steady = 10 * (1 - np.exp(-t / 0.1)) + 0.5
+    noisy = settle + rng.normal(0, 0.3, t.size)
+    ramp = np.minimum(t, 1) * 10
+    yield t, settle, target
+    yield t, grow, target
+    yield t, lost, target
+    yield t, nan, target
+    yield t, steady, target
+    yield t, noisy, target
+    yield t, settle * 0, np.zeros_like(t)
+    yield t, ramp, 10 * (1 - np.cos(np.pi * np.minimum(t, 1))) / 2
+    yield t, settle * 30, target
+
+
+def test_streaming_metrics_equal_metrics_on_whole_traces():
+    rng = np.random.default_rng(0)
+    cases = list(traces(rng))
+    t = cases[0][0]
+    F = np.stack([c[1] for c in cases], 1)
+    target = np.stack([c[2] for c in cases], 1)
+    streaming = Streaming(len(t), 1e-3, target[-1])
+    acc = streaming.start()
+    for i in range(len(t)):
+        acc = streaming.update(acc, i, F[i], target[i])
+    got = streaming.finish(acc)
+    for j in range(F.shape[1]):
+        expected = metrics(t, F[:, j], target[:, j])
+        for name, value in expected.items():
+            same = pytest.approx(value, rel=1e-12, abs=1e-12, nan_ok=True)
+            assert got[name][j] == same, (j, name)
+    # noise of 0.3 lb is more than the 5% the criterion allows: judged unstable
+    assert got["stable"].tolist() == [True, False, False, False, True, False, True, True, False]
+
+
+def test_it_refuses_a_supervised_stage():
+    scenario = load("fault-dropout")
+    loops = loops_of([with_values(scenario, {})])
+    from compliant.control import ControlStage
+
+    loops.stage = ControlStage(loops.stage.law, scenario.supervisor)
+    with pytest.raises(TypeError, match="unsupervised"):
+        run_loops(loops)
