@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from compliant.campaign.runner import loops_of
+from compliant.campaign.runner import loops_of, stacked
 from compliant.control.registry import COMPENSATORS
 from compliant.scenarios import builtin_names, load, run, with_values
 from compliant.sim.compiled import run_loops
@@ -33,7 +33,7 @@ def one_axis_unsupervised():
 
 
 def assert_same_runs(scenarios, atol=1e-9):
-    out = run_loops(loops_of(scenarios), record=RECORDED)
+    out = run_loops(loops_of(stacked(scenarios), len(scenarios)), record=RECORDED)
     for i, scenario in enumerate(scenarios):
         scalar = run(scenario)
         for name in RECORDED:
@@ -141,7 +141,7 @@ def test_streaming_metrics_equal_metrics_on_whole_traces():
 
 def test_it_refuses_a_supervised_stage():
     scenario = load("fault-dropout")
-    loops = loops_of([with_values(scenario, {})])
+    loops = loops_of(scenario, 1)
     from compliant.control import ControlStage
 
     loops.stage = ControlStage(loops.stage.law, scenario.supervisor)

@@ -12,6 +12,7 @@ order.
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import json
 import threading
@@ -31,9 +32,9 @@ from ..control.registry import COMPENSATORS
 from ..control.stage import ControlStage
 from ..models import ForceSensor, ServoAxis, Surface
 from ..report.outputs import write_atomic
-from ..scenarios import Scenario, ScenarioError, with_values
+from ..scenarios import ARRAY_SECTIONS, Scenario, ScenarioError, with_arrays, with_values
 from ..sim.batch import stack_params
-from ..sim.compiled import Loops, run_loops
+from ..sim.compiled import BYTES_PER_LOOP, Loops, run_loops
 from ..sim.schedule import Schedule
 from .spec import Campaign
 
@@ -83,64 +84,79 @@ def _scenario(base: Scenario, campaign: Campaign, run: dict[str, Any]) -> Scenar
     return scenario
 
 
-def loops_of(scenarios: list[Scenario]) -> Loops:
-    """The loops of one-axis, unsupervised scenarios of one controller and one period and
-    duration, for :func:`compliant.sim.compiled.run_loops`: every parameter a scenario
-    sets becomes one value per loop, and the schedules stay parameters."""
+def stacked(scenarios: list[Scenario]) -> Scenario:
+    """One scenario for runs that differ only in numbers: each section's parameters hold
+    one value per run where the runs differ (:func:`compliant.sim.batch.stack_params`)."""
     base = scenarios[0]
     if any(s.dt != base.dt or s.duration != base.duration for s in scenarios):
         raise ScenarioError(f"{base.name}: a chunk's runs must share dt and duration")
-    entry = COMPENSATORS[base.controller_type]
-    compensator = entry.compensator(stack_params([s.controller for s in scenarios]))
-    surfaces = [s.surface for s in scenarios]
     for name in ("changes", "strips", "absent"):
-        if any(getattr(s, name) != getattr(surfaces[0], name) for s in surfaces):
+        if any(getattr(s.surface, name) != getattr(base.surface, name) for s in scenarios):
             raise ScenarioError(
                 f"{base.name}: environment.{name} differs between the runs of a chunk: "
                 f"vary environment.jump_ratio and jump_time instead"
             )
-    axis = ServoAxis(
-        stack_params([s.axis for s in scenarios if s.axis is not None]),
-        Surface(stack_params(surfaces)),
-        base.dt,
+    sections = ("surface", "sensor", "controller", "reference", "axis", "setpoint", "target")
+    return dataclasses.replace(
+        base,
+        **{
+            name: stack_params([getattr(s, name) for s in scenarios])
+            for name in sections
+            if getattr(base, name) is not None
+        },
     )
-    refs = [s.reference for s in scenarios]
 
-    def column(items: list[Any], name: str) -> Any:
-        values = np.array([getattr(item, name) for item in items], dtype=float)
-        return values[0] if np.all(values == values[0]) else values
 
-    setpoints = [s.setpoint for s in scenarios if s.setpoint is not None]
+def loops_of(scenario: Scenario, n: int) -> Loops:
+    """The ``n`` loops of a one-axis, unsupervised scenario whose parameters hold one value
+    per run (:func:`stacked`, :func:`compliant.scenarios.with_arrays`), for
+    :func:`compliant.sim.compiled.run_loops`; the schedules stay parameters."""
+    if scenario.axis is None:
+        raise ScenarioError(f"{scenario.name}: the compiled engine runs the one-axis plant")
+    entry = COMPENSATORS[scenario.controller_type]
+    compensator = entry.compensator(scenario.controller)
+    ref, sp = scenario.reference, scenario.setpoint
     schedule = Schedule(
-        **{name: column(refs, name) for name in ("x_r", "s0", "s_travel", "s_duration")},
-        F_r=column(setpoints, "F_r") if setpoints else None,
-        rise_time=column(setpoints, "rise_time") if setpoints else 0.0,
+        ref.x_r,
+        ref.s0,
+        ref.s_travel,
+        ref.s_duration,
+        F_r=None if sp is None else sp.F_r,
+        rise_time=0.0 if sp is None else sp.rise_time,
     )
-    target: Any = "setpoint" if setpoints else "law"
-    if not setpoints and "F_m" not in compensator.signal_names:
-        targets = [s.target for s in scenarios]
-        if any(t is None for t in targets):
-            raise ScenarioError(f"{base.name}: a compliance run needs a [target] to be judged")
-        tau_m, k_m, k_d, k_s = (column(targets, f) for f in ("tau_m", "k_m", "k_d", "k_s"))
-        target = TargetModel(tau_m, k_m, k_d, k_s, base.dt)
-    x0 = np.array(
-        [r.x0 if r.x0 is not None else s.x_e for r, s in zip(refs, surfaces, strict=True)]
-    )
+    target: Any = "setpoint" if sp is not None else "law"
+    if sp is None and "F_m" not in compensator.signal_names:
+        t = scenario.target
+        if t is None:
+            raise ScenarioError(f"{scenario.name}: a compliance run needs a [target] to be judged")
+        target = TargetModel(t.tau_m, t.k_m, t.k_d, t.k_s, scenario.dt)
+    x0 = scenario.surface.x_e if ref.x0 is None else ref.x0
     return Loops(
         ControlStage(compensator),
-        axis,
-        ForceSensor(stack_params([s.sensor for s in scenarios]), base.dt),
+        ServoAxis(scenario.axis, Surface(scenario.surface), scenario.dt),
+        ForceSensor(scenario.sensor, scenario.dt),
         schedule,
-        base.samples,
-        x0,
+        scenario.samples,
+        np.broadcast_to(np.asarray(x0, dtype=float), (n,)).copy(),
         target,
     )
 
 
+def _chunk_scenario(campaign: Campaign, runs: list[dict[str, Any]]) -> Scenario:
+    """The scenario of a chunk: its first run validated as a scenario, and the numbers
+    that vary between its runs applied as arrays (at array speed where they are of
+    ``ARRAY_SECTIONS``; else each run is validated and the runs stacked)."""
+    base = campaign.base(runs[0]["controller"])
+    first = _scenario(base, campaign, runs[0])
+    varying = [k for k in campaign.axes if any(r[k] != runs[0][k] for r in runs)]
+    if all(k.partition(".")[0] in ARRAY_SECTIONS for k in varying):
+        return with_arrays(first, {k: np.array([r[k] for r in runs]) for k in varying})
+    return stacked([first, *(_scenario(base, campaign, r) for r in runs[1:])])
+
+
 def run_chunk(campaign: Campaign, runs: list[dict[str, Any]]) -> pd.DataFrame:
     """Simulate one chunk (one controller) and return a row of metrics per run."""
-    base = campaign.base(runs[0]["controller"])
-    loops = loops_of([_scenario(base, campaign, r) for r in runs])
+    loops = loops_of(_chunk_scenario(campaign, runs), len(runs))
     out = run_loops(loops)
     names = ("stable", "rise_time", "settling_time", "overshoot", "steady_state_error")
     columns = {name: out[name] for name in (*names, "peak_force", "iae")}
@@ -153,8 +169,6 @@ def run_chunk(campaign: Campaign, runs: list[dict[str, Any]]) -> pd.DataFrame:
 
 
 IDENTITY_KEY = b"compliant.chunk"
-#: What one loop-sample of a chunk costs in the batch engine (its inputs and records).
-BYTES_PER_LOOP_SAMPLE = 8 * 24
 
 
 def chunk_identity(base: Scenario, runs: list[dict[str, Any]]) -> str:
@@ -233,10 +247,10 @@ def run_campaign(
         raise ValueError("--scheduler: give an address (host:port), or leave it out")
     chunks = chunks_of(campaign)
     bases = {c.name: campaign.base(c.name) for c in campaign.controllers}
-    largest = max(len(runs) * bases[runs[0]["controller"]].samples for runs in chunks.values())
+    largest = max(len(runs) for runs in chunks.values())
     require_memory(
-        largest * BYTES_PER_LOOP_SAMPLE * max(1, workers or 1),
-        f"{campaign.name}: chunks of up to {largest:,} loop-samples (chunk_size x samples)",
+        largest * BYTES_PER_LOOP * max(1, workers or 1),
+        f"{campaign.name}: chunks of up to {largest:,} runs (chunk_size)",
     )
     identities = {
         cid: chunk_identity(bases[runs[0]["controller"]], runs) for cid, runs in chunks.items()

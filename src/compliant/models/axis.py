@@ -98,16 +98,17 @@ def transition(J_m: Any, B_m: Any, K_m: Any, k: Any, c: Any, dt: float) -> np.nd
 def _regimes(k_e: Any, J_m: Any, B_m: Any, K_m: Any, c_e: Any, dt: float) -> np.ndarray:
     zero = k_e * 0.0
     regimes = ((zero, zero), (k_e, c_e + zero), (k_e, zero))
-    return np.stack([transition(J_m, B_m, K_m, k, c, dt) for k, c in regimes])
+    return np.stack([np.moveaxis(transition(J_m, B_m, K_m, k, c, dt), -1, 0) for k, c in regimes])
 
 
 def select(table: Any, k: Any, c: Any) -> tuple[Any, ...]:
-    """The six coefficients of each loop's regime from a ``(3, n, 6)`` table
+    """The six coefficients of each loop's regime from a ``(3, 6, n)`` table
     (:meth:`ServoAxis.regimes`): free where ``k = 0``, moving in where ``c > 0``, else out."""
     xp = namespace(table, k, c)
-    k, c = k[..., None], c[..., None]
-    E = xp.where(k != 0.0, xp.where(c != 0.0, table[1], table[2]), table[0])
-    return tuple(E.T)
+    return tuple(
+        xp.where(k != 0.0, xp.where(c != 0.0, table[1, j], table[2, j]), table[0, j])
+        for j in range(6)
+    )
 
 
 class ServoAxis:
@@ -136,7 +137,7 @@ class ServoAxis:
         self.surface = surface
         self.dt = dt  # the control period (s): x_c is held over it
         self._cache: dict[tuple[float, float], tuple[float, ...]] = {}
-        self._table: tuple[Any, np.ndarray] | None = None  # arrays: (k_e, (3, n, 6))
+        self._table: tuple[Any, np.ndarray] | None = None  # arrays: (k_e, (3, 6, n))
         self.events = 0  # periods that needed RK4 because the regime changed
 
     def _exact(self, k: Any, c: Any, k_e: Any) -> tuple[Any, ...]:
@@ -157,14 +158,14 @@ class ServoAxis:
         return select(self._table[1], k, c)
 
     def regimes(self, k_e: Any) -> Any:
-        """``(3, n, 6)``: the one-period maps of every loop free, in contact moving in
+        """``(3, 6, n)``: the one-period maps of every loop free, in contact moving in
         (``c_e``) and in contact moving out, for stiffnesses ``k_e`` (computed by scipy,
         on the host when a compiled loop asks)."""
         p = self.params
         args = (k_e, p.J_m, p.B_m, p.K_m, self.surface.params.c_e)
         if namespace(*args) is np:
             return _regimes(*args, dt=self.dt)
-        return on_host(partial(_regimes, dt=self.dt), args, (3, *np.shape(k_e), 6))
+        return on_host(partial(_regimes, dt=self.dt), args, (3, 6, *np.shape(k_e)))
 
     def acceleration(self, x: Any, v: Any, x_c: Any, k_e: Any) -> Any:
         """``x''`` from (1) with the surface's force at ``(x, v)``."""

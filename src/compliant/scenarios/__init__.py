@@ -10,16 +10,19 @@ from .runner import (
     summarize,
 )
 from .schema import (
+    ARRAY_SECTIONS,
     Scenario,
     ScenarioError,
     builtin_names,
     load,
     parse_override,
     validate,
+    with_arrays,
     with_values,
 )
 
 __all__ = [
+    "ARRAY_SECTIONS",
     "Case",
     "Scenario",
     "ScenarioError",
@@ -33,5 +36,6 @@ __all__ = [
     "signals",
     "summarize",
     "validate",
+    "with_arrays",
     "with_values",
 ]

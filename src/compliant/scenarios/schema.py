@@ -10,10 +10,14 @@ unknown key, a wrong type or a value that a dataclass refuses raises
 from __future__ import annotations
 
 import copy
+import dataclasses
 import math
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 from typing import Any
 
+import numpy as np
+
+from .._numeric import check_params
 from ..arm.params import ArmParams
 from ..control.registry import COMPENSATORS
 from ..control.supervisor import SupervisorParams
@@ -30,6 +34,7 @@ from .coerce import ScenarioError, build_dataclass, coerce
 from .source import builtin_names, parse_override, read, set_key
 
 __all__ = [
+    "ARRAY_SECTIONS",
     "Proximity",
     "Reference",
     "Scenario",
@@ -39,6 +44,7 @@ __all__ = [
     "builtin_names",
     "load",
     "parse_override",
+    "with_arrays",
     "with_values",
 ]
 
@@ -60,12 +66,9 @@ class Reference:
     s_duration: float = 1.0
 
     def __post_init__(self) -> None:
-        for f in fields(self):
-            value = getattr(self, f.name)
-            if value is not None and not math.isfinite(value):
-                raise ValueError(f"Reference.{f.name} must be finite, got {value!r}")
-        if self.s_duration <= 0:
-            raise ValueError(f"Reference.s_duration must be > 0, got {self.s_duration!r}")
+        check_params(self, positive=("s_duration",))
+        if self.x0 is not None and not np.all(np.isfinite(self.x0)):
+            raise ValueError(f"Reference.x0 must be finite, got {self.x0!r}")
 
 
 @dataclass(frozen=True, slots=True)
@@ -80,8 +83,7 @@ class Setpoint:
     rise_time: float = 0.0
 
     def __post_init__(self) -> None:
-        if not (math.isfinite(self.F_r) and math.isfinite(self.rise_time)) or self.rise_time < 0:
-            raise ValueError(f"Setpoint needs finite F_r and rise_time >= 0, got {self!r}")
+        check_params(self, nonnegative=("rise_time",))
 
 
 @dataclass(frozen=True, slots=True)
@@ -94,10 +96,7 @@ class Target:
     k_s: float = 1.0
 
     def __post_init__(self) -> None:
-        if not all(math.isfinite(getattr(self, f.name)) for f in fields(self)):
-            raise ValueError(f"Target values must be finite, got {self!r}")
-        if self.tau_m <= 0 or self.k_m <= 0 or self.k_d < 0 or self.k_s < 0:
-            raise ValueError(f"Target needs tau_m > 0, k_m > 0, k_d >= 0, k_s >= 0, got {self!r}")
+        check_params(self, positive=("tau_m", "k_m"), nonnegative=("k_d", "k_s"))
 
 
 @dataclass(frozen=True)
@@ -342,3 +341,40 @@ def with_values(scenario: Scenario, values: dict[str, Any]) -> Scenario:
     for key, value in values.items():
         set_key(data, key, value)
     return validate(data, scenario.name)
+
+
+#: The sections whose numbers a chunk of runs may hold as arrays, and where they live.
+ARRAY_SECTIONS = {
+    "environment": "surface",
+    "sensor": "sensor",
+    "controller": "controller",
+    "reference": "reference",
+    "setpoint": "setpoint",
+    "target": "target",
+}
+
+
+def with_arrays(scenario: Scenario, values: dict[str, np.ndarray]) -> Scenario:
+    """``scenario`` with dotted keys ``<section>.<field>`` (of ``ARRAY_SECTIONS``) set to
+    arrays of ``n`` runs' numbers: one scenario for a chunk of runs, built at array speed.
+
+    The parameter objects are rebuilt with the arrays, which checks every run's numbers
+    elementwise, with the rules of a single run; where a run is refused, the error is
+    that of :func:`with_values` for the first refused value, naming the key.
+    """
+    sections: dict[str, dict[str, np.ndarray]] = {}
+    for key, column in values.items():
+        section, _, name = key.partition(".")
+        if section not in ARRAY_SECTIONS or not name or "." in name:
+            raise ScenarioError(f"{key}: not a number a chunk of runs can hold as an array")
+        sections.setdefault(ARRAY_SECTIONS[section], {})[name] = np.asarray(column)
+    changes = {}
+    for attr, named in sections.items():
+        try:
+            changes[attr] = dataclasses.replace(getattr(scenario, attr), **named)
+        except (TypeError, ValueError):
+            for key, column in values.items():  # find the first run refused, and say why
+                for value in column:
+                    with_values(scenario, {key: value.item()})
+            raise
+    return dataclasses.replace(scenario, **changes)

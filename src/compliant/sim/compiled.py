@@ -26,9 +26,10 @@ engine against the scalar loop to 1e-9 on every built-in one-axis scenario it ta
 
 from __future__ import annotations
 
+import copy
 from collections.abc import Iterator
 from contextlib import contextmanager
-from dataclasses import dataclass, fields
+from dataclasses import dataclass, fields, is_dataclass, replace
 from functools import cache
 from typing import Any
 
@@ -36,7 +37,7 @@ import numpy as np
 
 from ..control.adaptive_compliance import TargetModel
 from ..control.stage import ControlStage
-from ..models import ForceSensor, ServoAxis
+from ..models import ForceSensor, ServoAxis, Surface
 from .metrics import Streaming
 from .schedule import Schedule
 
@@ -44,8 +45,10 @@ __all__ = ["BYTES_PER_LOOP", "Loops", "run_loops"]
 
 #: Loops integrated by RK4 together when their regime changes inside a period.
 GATHER = 64
-#: Memory per loop while a chunk runs (its carried state, its schedule and its metrics,
-#: with XLA's working copies): a generous bound, measured on a 100,000-loop chunk.
+#: Loops stepped together (more run batch after batch): small enough for the cache.
+BATCH = 4096
+#: Memory per loop of a chunk (its parameters, schedule and metrics; the carried state
+#: of a batch of ``BATCH``): a generous bound, 700 B measured on a 100,000-loop chunk.
 BYTES_PER_LOOP = 4096
 
 
@@ -67,6 +70,39 @@ class Loops:
     samples: int
     x0: np.ndarray
     target: Any = "setpoint"
+
+    def subset(self, loops: np.ndarray) -> Loops:
+        """The loops of indices ``loops`` (repeats allowed), with models of their own."""
+        n, axis, sensor = len(self.x0), self.axis, self.sensor
+        law = type(self.stage.law)(_sliced(self.stage.law.params, loops, n))
+        return Loops(
+            ControlStage(law),
+            ServoAxis(
+                _sliced(axis.params, loops, n),
+                Surface(_sliced(axis.surface.params, loops, n)),
+                axis.dt,
+            ),
+            ForceSensor(_sliced(sensor.params, loops, n), sensor.dt),
+            _sliced(self.schedule, loops, n),
+            self.samples,
+            self.x0[loops],
+            self.target if isinstance(self.target, str) else _sliced(self.target, loops, n),
+        )
+
+
+def _sliced(obj: Any, loops: np.ndarray, n: int) -> Any:
+    """``obj`` with each attribute that holds one value per loop (an array of ``n``) cut
+    to ``loops``: a dataclass rebuilt (and validated), another object copied."""
+
+    def cut(value: Any) -> Any:
+        return value[loops] if isinstance(value, np.ndarray) and value.shape == (n,) else value
+
+    if is_dataclass(obj) and not isinstance(obj, type):
+        return replace(obj, **{f.name: cut(getattr(obj, f.name)) for f in fields(obj)})
+    out = copy.copy(obj)
+    for name, value in vars(obj).items():
+        setattr(out, name, cut(value))
+    return out
 
 
 def _jax() -> Any:
@@ -242,7 +278,30 @@ def run_loops(loops: Loops, record: tuple[str, ...] = ()) -> dict[str, Any]:
     :func:`compliant.sim.metrics.metrics` names them), ``final`` (the law's state at the
     end, per field), ``rk4_periods`` and, for each name in ``record`` (``x``, ``v``,
     ``F``, ``F_meas``, ``x_c``, ``x_f`` or a law's signal), its trace ``(samples, n)``:
-    for tests; a campaign records nothing."""
+    for tests; a campaign records nothing.
+
+    More than ``BATCH`` loops run ``BATCH`` at a time (the last batch padded with copies
+    of the last loop), so that one compiled loop serves every chunk and a batch's state
+    stays in the cache.
+    """
+    n = len(loops.x0)
+    if n <= BATCH:
+        return _run(loops, record)
+    parts = [
+        _run(loops.subset(np.minimum(np.arange(lo, lo + BATCH), n - 1)), record)
+        for lo in range(0, n, BATCH)
+    ]
+    out: dict[str, Any] = {"rk4_periods": sum(p["rk4_periods"] for p in parts)}
+    out["final"] = {
+        k: np.concatenate([p["final"][k] for p in parts])[:n] for k in parts[0]["final"]
+    }
+    for name, value in parts[0].items():
+        if name not in out:
+            out[name] = np.concatenate([p[name] for p in parts], axis=value.ndim - 1)[..., :n]
+    return out
+
+
+def _run(loops: Loops, record: tuple[str, ...]) -> dict[str, Any]:
     stage, axis, sensor = loops.stage, loops.axis, loops.sensor
     if stage.supervisor is not None:
         raise TypeError("the compiled engine runs unsupervised loops")
@@ -264,7 +323,7 @@ def run_loops(loops: Loops, record: tuple[str, ...] = ()) -> dict[str, Any]:
         "x": np.asarray(loops.x0, dtype=float),
         "v": np.zeros(n),
         "k_e": np.zeros(n),
-        "table": np.zeros((3, n, 6)),
+        "table": np.zeros((3, 6, n)),
         "z": np.zeros(n),
         "metrics": streaming.start(),
         "rk4": np.zeros((), dtype=np.int64),

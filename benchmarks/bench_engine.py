@@ -1,0 +1,157 @@
+"""Benchmark: the compiled campaign engine against a bare numpy loop and the scalar loop,
+and campaigns of 10,000 and 100,000 runs of 5 s end to end (1,000,000 with --million).
+
+Run ``python benchmarks/bench_engine.py [--million]``. Everything is measured side by
+side in one run (best of a few repeats), so the ratios are what to read on a noisy
+machine. Prints Markdown tables (docs/performance.md keeps one such run).
+"""
+
+from __future__ import annotations
+
+import argparse
+import resource
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from compliant.campaign.runner import loops_of
+from compliant.scenarios import load, run, with_arrays, with_values
+from compliant.sim.batch import simulate_batch
+from compliant.sim.compiled import run_loops
+
+LOOPS, DURATION = 4096, 5.0
+
+
+def best(function, repeat: int = 3) -> float:
+    """Best wall time of ``function()`` (s)."""
+    times = []
+    for _ in range(repeat):
+        start = time.perf_counter()
+        function()
+        times.append(time.perf_counter() - start)
+    return min(times)
+
+
+def bare_numpy_pi(n: int, samples: int) -> float:
+    """A PI on the servo in contact with one spring per loop, exact 2x2 map, numpy arrays:
+    the least a numpy loop over runs can do per sample (s per loop-sample)."""
+    scenario = load("paper-6.1")
+    axis = scenario.axis
+    k_e = np.geomspace(10.0, 150.0, n)
+    table = _servo_map(axis, k_e, scenario.dt)
+    k_p, k_i, h, F_r = 0.004, 0.1, scenario.dt / 2, 10.0
+
+    def loop() -> None:
+        x, v, e_prev, integral = np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n)
+        for _ in range(samples):
+            e = F_r - k_e * x
+            integral += h * (e + e_prev)
+            e_prev = e
+            u = axis.K_m * (0.2 + k_p * e + k_i * integral) / axis.J_m
+            x, v = (
+                table[0] * x + table[1] * v + table[4] * u,
+                table[2] * x + table[3] * v + table[5] * u,
+            )
+
+    return best(loop) / (n * samples)
+
+
+def _servo_map(axis, k_e, dt):
+    from compliant.models.axis import transition
+
+    return np.moveaxis(transition(axis.J_m, axis.B_m, axis.K_m, k_e, 0.0 * k_e, dt), -1, 0)
+
+
+def engine(name: str, n: int) -> float:
+    """The compiled engine on ``n`` loops of a built-in scenario (s per loop-sample)."""
+    scenario = with_values(load(name), {"duration": DURATION})
+    chunk = with_arrays(scenario, {"environment.k_en": np.geomspace(10.0, 150.0, n)})
+    loops = loops_of(chunk, n)
+    run_loops(loops)  # compiled once, as a campaign's first chunk would be
+    return best(lambda: run_loops(loops_of(chunk, n))) / (n * scenario.samples)
+
+
+def numpy_batch(n: int) -> float:
+    """The numpy batch engine (``simulate_batch``) on the adaptive PI (s per loop-sample)."""
+    from compliant.control import AdaptivePI, AdaptivePIParams
+    from compliant.models import ServoAxis, Surface, SurfaceParams
+
+    scenario = load("paper-6.1")
+    samples = scenario.samples
+    k_e = np.repeat(np.geomspace(10.0, 150.0, n)[None, :], samples, 0)
+    axis = ServoAxis(scenario.axis, Surface(SurfaceParams(x_e=np.zeros(n))), scenario.dt)
+    pi = AdaptivePI(AdaptivePIParams(scenario.dt, 0.004, 0.1, 1e-4))
+    ones = np.ones((samples, n))
+    t = best(lambda: simulate_batch(pi, axis, None, k_e=k_e, x_r=0.2 * ones, F_r=10 * ones), 1)
+    return t / (n * samples)
+
+
+def scalar(name: str) -> float:
+    """The scalar loop, ``compliant run`` without its files (s per sample)."""
+    scenario = with_values(load(name), {"duration": DURATION})
+    return best(lambda: run(scenario)) / scenario.samples
+
+
+CAMPAIGN = """
+name = "bench-{runs}"
+duration = 5.0
+chunk_size = {chunk}
+[axes."environment.k_en"]
+log = [1.0, 150.0, {runs}]
+[[controllers]]
+name = "adaptive PI"
+scenario = "paper-6.1"
+set = ["environment.changes=[]"]
+"""
+
+
+def campaign(runs: int, chunk: int) -> tuple[float, float]:
+    """``compliant campaign ... --workers 2`` of ``runs`` runs of 5 s: wall time (s) and
+    the largest resident memory of a worker or the command (MB)."""
+    with tempfile.TemporaryDirectory() as tmp:
+        spec = Path(tmp) / "bench.toml"
+        spec.write_text(CAMPAIGN.format(runs=runs, chunk=chunk))
+        command = [sys.executable, "-m", "compliant.cli", "campaign", str(spec)]
+        command += ["--out", str(Path(tmp) / "out"), "--workers", "2"]
+        start = time.perf_counter()
+        subprocess.run(command, check=True, capture_output=True)
+        wall = time.perf_counter() - start
+    peak = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024
+    return wall, peak
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--million", action="store_true", help="also 1,000,000 runs")
+    args = parser.parse_args()
+    samples = load("paper-6.1").samples
+    rows = [
+        ("bare numpy PI loop (fixed spring, exact map), one core", bare_numpy_pi(LOOPS, samples)),
+        ("compiled engine, adaptive PI (paper-6.1), one core", engine("paper-6.1", LOOPS)),
+        ("compiled engine, MRAC (paper-6.2), one core", engine("paper-6.2", LOOPS)),
+        ("numpy batch engine (simulate_batch), adaptive PI", numpy_batch(1000)),
+        ("scalar loop (compliant run), adaptive PI, per sample", scalar("paper-6.1")),
+    ]
+    reference = rows[0][1]
+    print(f"\n| per loop-sample, {LOOPS} loops x {samples} samples | ns | ratio to bare |")
+    print("|---|---|---|")
+    for label, cost in rows:
+        print(f"| {label} | {cost * 1e9:.1f} | {cost / reference:.2f} |")
+    sizes = [(10_000, 5_000), (100_000, 20_000)] + ([(1_000_000, 50_000)] if args.million else [])
+    print("\n| campaign, runs of 5 s, --workers 2 | wall s | ns per loop-sample | ratio to bare |")
+    print("|---|---|---|---|")
+    for runs, chunk in sizes:
+        wall, peak = campaign(runs, chunk)
+        per = wall / (runs * samples)
+        print(
+            f"| {runs:,} runs (chunks of {chunk:,}; largest process {peak:.0f} MB) | "
+            f"{wall:.1f} | {per * 1e9:.1f} | {per / reference:.2f} |"
+        )
+
+
+if __name__ == "__main__":
+    main()
