@@ -1,5 +1,6 @@
 """Benchmark: one compensator step, one paper-6.2 run against scipy's dlsim, and the
-real-time factor of paper-6.2-arm (MuJoCo, one core).
+real-time factor of paper-6.2-arm (MuJoCo, one core). The campaign engine has its own,
+``bench_engine.py``.
 
 Run ``python benchmarks/bench_compliant.py``. Everything is measured side by side in one
 process, best of several repeats, so the ratios are what to read on a noisy machine.
@@ -84,26 +85,6 @@ def main() -> None:
     print(f"| {label} | {t_run * 1e3:.1f} | {t_run / t_dlsim:.2f} |")
     print(f"| its figure (plot_run, PNG) | {t_fig * 1e3:.1f} | {t_fig / t_dlsim:.2f} |")
     print(f"\nper control period in the run: {t_run / n * 1e6:.2f} µs")
-    from compliant.control import AdaptivePI, AdaptivePIParams
-    from compliant.models import ServoAxis, Surface, SurfaceParams
-    from compliant.sim.batch import simulate_batch
-
-    loops = 1000
-    k_e = np.repeat(np.geomspace(10.0, 150.0, loops)[None, :], n, 0)  # stable, paper's gains
-    axis = ServoAxis(load("paper-6.1").axis, Surface(SurfaceParams(x_e=np.zeros(loops))), 1e-3)
-    pi = AdaptivePI(AdaptivePIParams(1e-3, 0.004, 0.1, 1e-4))
-    t_batch = best(
-        lambda: simulate_batch(
-            pi, axis, None, k_e=k_e, x_r=np.full((n, loops), 0.2), F_r=np.full((n, loops), 10.0)
-        ),
-        number=1,
-        repeat=3,
-    )
-    per = t_batch / (n * loops) * 1e9
-    print(
-        f"\nbatch: {loops} adaptive-PI loops x {n} samples: {t_batch:.2f} s, {per:.0f} ns per "
-        f"loop-sample ({t_run / n * 1e9 / per:.1f} times less than the scalar run's period)"
-    )
     arm = load("paper-6.2-arm")
     t_arm = best(lambda: run(arm), number=1, repeat=3)
     simulated = arm.duration

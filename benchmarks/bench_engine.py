@@ -20,7 +20,6 @@ import numpy as np
 
 from compliant.campaign.runner import loops_of
 from compliant.scenarios import load, run, with_arrays, with_values
-from compliant.sim.batch import simulate_batch
 from compliant.sim.compiled import run_loops
 
 LOOPS, DURATION = 4096, 5.0
@@ -75,21 +74,6 @@ def engine(name: str, n: int) -> float:
     return best(lambda: run_loops(loops_of(chunk, n))) / (n * scenario.samples)
 
 
-def numpy_batch(n: int) -> float:
-    """The numpy batch engine (``simulate_batch``) on the adaptive PI (s per loop-sample)."""
-    from compliant.control import AdaptivePI, AdaptivePIParams
-    from compliant.models import ServoAxis, Surface, SurfaceParams
-
-    scenario = load("paper-6.1")
-    samples = scenario.samples
-    k_e = np.repeat(np.geomspace(10.0, 150.0, n)[None, :], samples, 0)
-    axis = ServoAxis(scenario.axis, Surface(SurfaceParams(x_e=np.zeros(n))), scenario.dt)
-    pi = AdaptivePI(AdaptivePIParams(scenario.dt, 0.004, 0.1, 1e-4))
-    ones = np.ones((samples, n))
-    t = best(lambda: simulate_batch(pi, axis, None, k_e=k_e, x_r=0.2 * ones, F_r=10 * ones), 1)
-    return t / (n * samples)
-
-
 def scalar(name: str) -> float:
     """The scalar loop, ``compliant run`` without its files (s per sample)."""
     scenario = with_values(load(name), {"duration": DURATION})
@@ -133,7 +117,6 @@ def main() -> None:
         ("bare numpy PI loop (fixed spring, exact map), one core", bare_numpy_pi(LOOPS, samples)),
         ("compiled engine, adaptive PI (paper-6.1), one core", engine("paper-6.1", LOOPS)),
         ("compiled engine, MRAC (paper-6.2), one core", engine("paper-6.2", LOOPS)),
-        ("numpy batch engine (simulate_batch), adaptive PI", numpy_batch(1000)),
         ("scalar loop (compliant run), adaptive PI, per sample", scalar("paper-6.1")),
     ]
     reference = rows[0][1]

@@ -3,6 +3,7 @@
 import numpy as np
 import pytest
 
+from compliant.campaign.runner import loops_of, stacked
 from compliant.control import (
     PID,
     AdaptivePI,
@@ -17,7 +18,7 @@ from compliant.control.registry import COMPENSATORS
 from compliant.models import ForceSensor, ForceSensorParams, ServoAxis, Surface, SurfaceParams
 from compliant.scenarios import load, run
 from compliant.sim import simulate
-from compliant.sim.batch import simulate_batch, stack_params
+from compliant.sim.compiled import run_loops
 
 DT = 1e-3
 
@@ -64,24 +65,8 @@ def test_the_velocity_form_runs_on_the_axis_and_in_a_batch_equal_to_it():
     scenario = velocity_scenario()
     scalar = run(scenario)
     assert abs(scalar.at("F", 5.0) - 10.0) < 0.2  # (20) reaches F_r on the paper's surface
-    entry = COMPENSATORS["adaptive-pid-velocity"]
-    stage = ControlStage(entry.compensator(scenario.controller))
-    n, samples = 3, scenario.samples
-    axis = ServoAxis(
-        stack_params([scenario.axis] * n),
-        Surface(stack_params([scenario.surface] * n, ("x_e", "c_e"))),
-        DT,
-    )
-    batch = simulate_batch(
-        stage,
-        axis,
-        None,
-        k_e=np.full((samples, n), 100.0),
-        x_r=np.full((samples, n), scenario.reference.x_r),
-        F_r=np.repeat(scalar["F_r"][:, None], n, 1),
-        x0=np.full(n, scenario.reference.x0),
-    )
-    for i in range(n):
+    batch = run_loops(loops_of(stacked([scenario] * 3), 3), record=("F", "k_v"))
+    for i in range(3):
         np.testing.assert_allclose(batch["F"][:, i], scalar["F"], rtol=0, atol=1e-9)
         np.testing.assert_allclose(batch["k_v"][:, i], scalar["k_v"], rtol=0, atol=1e-12)
 

@@ -1,7 +1,7 @@
 """Running a campaign: chunks of runs on the batch engine, in process or on Dask.
 
 A chunk is a slice of one controller's runs, stepped together by
-:func:`compliant.sim.batch.simulate_batch`. Each finished chunk is written to
+:func:`compliant.sim.compiled.run_loops`. Each finished chunk is written to
 ``DIR/chunks/<id>.parquet`` under a temporary name and renamed, so a half-written chunk is
 never taken for a finished one, and it carries the identity of what produced it
 (:func:`chunk_identity`). Started again with the same ``DIR``, a campaign runs only the
@@ -33,8 +33,7 @@ from ..control.stage import ControlStage
 from ..models import ForceSensor, ServoAxis, Surface
 from ..report.outputs import write_atomic
 from ..scenarios import ARRAY_SECTIONS, Scenario, ScenarioError, with_arrays, with_values
-from ..sim.batch import stack_params
-from ..sim.compiled import BYTES_PER_LOOP, Loops, run_loops
+from ..sim.compiled import BYTES_PER_LOOP, Loops, run_loops, stack_params
 from ..sim.schedule import Schedule
 from .spec import Campaign
 
@@ -86,7 +85,7 @@ def _scenario(base: Scenario, campaign: Campaign, run: dict[str, Any]) -> Scenar
 
 def stacked(scenarios: list[Scenario]) -> Scenario:
     """One scenario for runs that differ only in numbers: each section's parameters hold
-    one value per run where the runs differ (:func:`compliant.sim.batch.stack_params`)."""
+    one value per run where the runs differ (:func:`compliant.sim.compiled.stack_params`)."""
     base = scenarios[0]
     if any(s.dt != base.dt or s.duration != base.duration for s in scenarios):
         raise ScenarioError(f"{base.name}: a chunk's runs must share dt and duration")

@@ -115,8 +115,9 @@ class ServoAxis:
     """The axis coupled to a :class:`Surface`, advanced one control period at a time.
 
     Positions in inch (or m), velocities in/s, stiffness lb/in: consistent units. The
-    parameters and the surface may hold arrays of ``n`` independent loops, and then
-    ``advance`` steps them all (the batch engine): the same model either way.
+    parameters and the surface may hold arrays of ``n`` independent loops: the compiled
+    engine steps them all with :meth:`regimes`, :meth:`propagate` and :meth:`_rk4`, the
+    same model as :meth:`advance` steps for one.
 
     >>> from compliant.models import Surface, SurfaceParams
     >>> servo = ServoAxisParams.from_ab(10.0, 100.0, 1e4)
@@ -137,25 +138,16 @@ class ServoAxis:
         self.surface = surface
         self.dt = dt  # the control period (s): x_c is held over it
         self._cache: dict[tuple[float, float], tuple[float, ...]] = {}
-        self._table: tuple[Any, np.ndarray] | None = None  # arrays: (k_e, (3, 6, n))
         self.events = 0  # periods that needed RK4 because the regime changed
 
-    def _exact(self, k: Any, c: Any, k_e: Any) -> tuple[Any, ...]:
-        """``(f00, f01, f10, f11, g0, g1)`` of one period in regime ``(k, c)``.
-
-        Floats: cached per ``(k, c)``. Arrays: the three regimes of every loop
-        (:meth:`regimes`), computed again when ``k_e`` changes, indexed per loop.
-        """
-        p = self.params
-        if isinstance(k, float):
-            key = (k, c)
-            if key not in self._cache:
-                E = transition(p.J_m, p.B_m, p.K_m, k, c, self.dt)
-                self._cache[key] = tuple(float(v) for v in E)
-            return self._cache[key]
-        if self._table is None or not np.array_equal(self._table[0], k_e):
-            self._table = (np.array(k_e), self.regimes(k_e))
-        return select(self._table[1], k, c)
+    def _exact(self, k: float, c: float) -> tuple[float, ...]:
+        """``(f00, f01, f10, f11, g0, g1)`` of one period in regime ``(k, c)``, cached."""
+        key = (k, c)
+        if key not in self._cache:
+            p = self.params
+            E = transition(p.J_m, p.B_m, p.K_m, k, c, self.dt)
+            self._cache[key] = tuple(float(v) for v in E)
+        return self._cache[key]
 
     def regimes(self, k_e: Any) -> Any:
         """``(3, 6, n)``: the one-period maps of every loop free, in contact moving in
@@ -175,10 +167,10 @@ class ServoAxis:
     def propagate(self, x: Any, v: Any, x_c: Any, k_e: Any, table: Any = None) -> tuple[Any, ...]:
         """One period by the exact map of the regime at ``(x, v)``: ``(x1, v1, changed)``,
         ``changed`` where the regime at ``(x1, v1)`` differs (those loops need :meth:`_rk4`).
-        ``table``: :meth:`regimes` of ``k_e`` (arrays), else taken from the cache."""
+        ``table``: :meth:`regimes` of ``k_e`` (arrays of loops); floats use the cache."""
         surface, p = self.surface, self.params
         k, c = surface.coefficients(x, v, k_e)
-        coefficients = self._exact(k, c, k_e) if table is None else select(table, k, c)
+        coefficients = self._exact(k, c) if table is None else select(table, k, c)
         f00, f01, f10, f11, g0, g1 = coefficients
         u = (p.K_m * x_c + k * surface.x_e) / p.J_m
         x1 = f00 * x + f01 * v + g0 * u
@@ -186,22 +178,15 @@ class ServoAxis:
         k1, c1 = surface.coefficients(x1, v1, k_e)
         return x1, v1, (k1 != k) | (c1 != c)
 
-    def advance(self, x: Any, v: Any, x_c: Any, k_e: Any) -> tuple[Any, Any]:
-        """Position and velocity one period later, ``x_c`` held and stiffness ``k_e``."""
+    def advance(self, x: float, v: float, x_c: float, k_e: float) -> tuple[float, float]:
+        """Position and velocity one period later, ``x_c`` held and stiffness ``k_e`` (one
+        loop; the compiled engine steps arrays by :meth:`propagate` and :meth:`_rk4`)."""
         require_finite(x_c, "commanded position x_c")
         x1, v1, changed = self.propagate(x, v, x_c, k_e)
-        if isinstance(x1, float):
-            if not changed:
-                return x1, v1
-            self.events += 1
-            return self._rk4(x, v, x_c, k_e)
-        loops = np.flatnonzero(changed)
-        if len(loops):
-            self.events += len(loops)
-            x1[loops], v1[loops] = self._rk4(
-                x[loops], v[loops], x_c[loops], k_e[loops], loops, len(x)
-            )
-        return x1, v1
+        if not changed:
+            return x1, v1
+        self.events += 1
+        return self._rk4(x, v, x_c, k_e)
 
     def _rk4(
         self, x: Any, v: Any, x_c: Any, k_e: Any, loops: Any = None, n: int = 0

@@ -27,7 +27,7 @@ engine against the scalar loop to 1e-9 on every built-in one-axis scenario it ta
 from __future__ import annotations
 
 import copy
-from collections.abc import Iterator
+from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
 from dataclasses import dataclass, fields, is_dataclass, replace
 from functools import cache
@@ -41,7 +41,7 @@ from ..models import ForceSensor, ServoAxis, Surface
 from .metrics import Streaming
 from .schedule import Schedule
 
-__all__ = ["BYTES_PER_LOOP", "Loops", "run_loops"]
+__all__ = ["BYTES_PER_LOOP", "Loops", "run_loops", "stack_params"]
 
 #: Loops integrated by RK4 together when their regime changes inside a period.
 GATHER = 64
@@ -54,8 +54,8 @@ BYTES_PER_LOOP = 4096
 
 @dataclass
 class Loops:
-    """The ``n`` loops of a chunk: models with per-loop parameters (as for
-    :func:`compliant.sim.batch.simulate_batch`) and what each run is asked to do.
+    """The ``n`` loops of a chunk: models whose parameters hold one value per loop
+    (:func:`stack_params`) and what each run is asked to do.
 
     ``target``: where the judged target force comes from: ``"setpoint"`` (admittance),
     ``"law"`` (the law's own target ``F_m``), or a
@@ -103,6 +103,23 @@ def _sliced(obj: Any, loops: np.ndarray, n: int) -> Any:
     for name, value in vars(obj).items():
         setattr(out, name, cut(value))
     return out
+
+
+def stack_params(items: Sequence[Any], names: Sequence[str] | None = None) -> Any:
+    """One parameter object for ``n`` loops from ``n`` objects of one class.
+
+    A field equal in every object keeps its value; the others become arrays of shape
+    ``(n,)``. ``names``: the fields to take (the others keep their defaults).
+    """
+    cls = type(items[0])
+    values = {}
+    for f in fields(cls):
+        if names is not None and f.name not in names:
+            continue
+        column = [getattr(p, f.name) for p in items]
+        same = all(v == column[0] for v in column)
+        values[f.name] = column[0] if same else np.array(column)
+    return cls(**values)
 
 
 def _jax() -> Any:
