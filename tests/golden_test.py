@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from compliant.scenarios import builtin_names, load, run_cases
+from compliant.scenarios import load, run_cases, simulated_builtins
 
 GOLDEN = np.load(Path(__file__).parent / "data" / "golden.npz")
 
@@ -21,10 +21,10 @@ def _stored(name: str) -> list[str]:
 
 
 def test_every_builtin_has_stored_outputs():
-    assert {key.split("/")[0] for key in GOLDEN.files} == set(builtin_names())
+    assert {key.split("/")[0] for key in GOLDEN.files} == set(simulated_builtins())
 
 
-@pytest.mark.parametrize("name", builtin_names())
+@pytest.mark.parametrize("name", simulated_builtins())
 def test_builtin_scenario_matches_its_stored_outputs(name):
     cases = run_cases(load(name))
     assert [str(i) for i in range(len(cases))] == _stored(name)

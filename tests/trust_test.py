@@ -13,7 +13,7 @@ from compliant import NonFiniteError
 from compliant.cli import cli
 from compliant.control import ControlStage, Supervisor, SupervisorParams
 from compliant.control.registry import COMPENSATORS
-from compliant.scenarios import builtin_names, load, run
+from compliant.scenarios import load, run, simulated_builtins
 
 DT = 1e-3
 ENTRIES = sorted(COMPENSATORS)
@@ -26,11 +26,8 @@ def invoke(*args):
 # -- a verdict on every run -------------------------------------------------------------
 
 
-@pytest.mark.parametrize("name", builtin_names())
+@pytest.mark.parametrize("name", simulated_builtins())
 def test_every_builtin_run_has_a_verdict_and_passes_it(name):
-    summary = (
-        run(load(name) if load(name).sweep is None else load(name, ["sweep={}"])) if False else None
-    )
     scenario = load(name)
     if scenario.sweep is not None:
         key, values = scenario.sweep

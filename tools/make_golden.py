@@ -4,10 +4,10 @@ from pathlib import Path
 
 import numpy as np
 
-from compliant.scenarios import builtin_names, load, run_cases
+from compliant.scenarios import load, run_cases, simulated_builtins
 
 out = {}
-for name in builtin_names():
+for name in simulated_builtins():
     for i, case in enumerate(run_cases(load(name))):
         for column in ("t", "F", "x_f"):
             out[f"{name}/{i}/{column}"] = case.result[column]

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import functools
 import json
+import math
 import sys
 from collections.abc import Callable
 from pathlib import Path
@@ -201,6 +202,110 @@ def _verdict_line(v: dict[str, Any]) -> str:
     if v["stable"] is None:
         return "undecided: the run ends in a transient (run it longer)"
     return "stable" if v["stable"] else "UNSTABLE (the force oscillates, diverges or is lost)"
+
+
+@cli.command("robot")
+@click.argument("scenario")
+@click.option("--robot", "kind", type=click.Choice(["franka"]), required=True, help="The robot.")
+@click.option("--host", required=True, help="The robot's address (the simulator: 127.0.0.1).")
+@click.option("--out", "out", required=True, type=FOLDER, help="Output folder.")
+@click.option("--dry-run", is_flag=True, help="Connect, read, compute and log; send nothing.")
+@click.option(
+    "--realtime",
+    type=click.Choice(["enforce", "ignore"]),
+    default=None,
+    help="libfranka's real-time kernel check (default: ignore on 127.0.0.1, else enforce).",
+)
+@click.option(
+    "--set", "overrides", multiple=True, metavar="KEY=VALUE", help="Override a scenario field."
+)
+@_user_errors
+def robot_command(
+    scenario: str,
+    kind: str,
+    host: str,
+    out: Path,
+    dry_run: bool,
+    realtime: str | None,
+    overrides: tuple[str, ...],
+) -> None:
+    """Run SCENARIO's force task on a robot; write its files to --out."""
+    from .control import ControlStage
+    from .report.outputs import prepare_out, write_atomic, write_json
+    from .robot.loop import run_robot
+    from .scenarios import build_compensator
+    from .sim import Result
+
+    loaded = load(scenario, overrides)
+    if loaded.robot is None:
+        raise ScenarioError(f"{loaded.name}: not a robot scenario (it has no [robot])")
+    prepare_out(out, create=False)
+    if realtime is None:
+        realtime = "ignore" if host in ("127.0.0.1", "localhost") else "enforce"
+    try:
+        from .robot.franka import Franka
+    except ImportError:
+        raise ValueError(
+            "--robot franka needs the extra: pip install 'compliant[franka]'"
+        ) from None
+    robot = Franka(host, realtime=realtime, dry_run=dry_run)
+    stage = ControlStage(build_compensator(loaded), loaded.supervisor)
+    result = run_robot(loaded, robot, stage)
+    folder = prepare_out(out)
+    write_atomic(folder / "timeseries.csv", result.to_csv)
+    summary = result.summary() | {"dry_run": dry_run, "host": host}
+    force = result.columns["phase"] == 2
+    if force.sum() > 1:  # the verdict judges the force phase, not the approach or retract
+        pressed = Result({k: v[force] for k, v in result.columns.items()}, result.meta)
+        summary["verdict"] = pressed.summary()["verdict"]
+        summary["stable"] = summary["verdict"]["stable"]
+    write_json(folder / "summary.json", summary)
+    timing = result.meta["timing"]
+    click.echo(f"wrote {folder}/timeseries.csv and summary.json ({result.meta['ending']})")
+    click.echo(
+        f"period: median {timing['period_median_ms']:.3f} ms, p99 {timing['period_p99_ms']:.3f}"
+        f" ms, max {timing['period_max_ms']:.3f} ms, {timing['deadline_misses']} misses"
+    )
+    for fault in result.meta["faults"]:
+        click.echo(f"fault at {fault['t']:.3f} s: {fault['kind']}: {fault['detail']}")
+    if result.meta["faults"] or result.meta["ending"] != "completed":
+        sys.exit(1)
+
+
+@cli.command("robot-sim")
+@click.argument("kind", type=click.Choice(["franka"]))
+@click.argument("scenario")
+@click.option(
+    "--freeze-wrench-after",
+    type=float,
+    default=math.inf,
+    help="Fault injection: the wrench stops changing this many s after the first contact.",
+)
+@_user_errors
+def robot_sim_command(kind: str, scenario: str, freeze_wrench_after: float) -> None:
+    """Serve a simulated robot with SCENARIO's surface on 127.0.0.1 until stopped."""
+    import signal
+    import threading
+
+    loaded = load(scenario)
+    if loaded.robot is None:
+        raise ScenarioError(f"{loaded.name}: not a robot scenario (it has no [robot])")
+    try:
+        from .robot.franka_sim import serve
+    except ImportError:
+        raise ValueError(
+            "robot-sim franka needs the extra: pip install 'compliant[franka-sim]'"
+        ) from None
+    stop = threading.Event()
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, lambda *_: stop.set())
+
+    def ready(host: str) -> None:
+        click.echo(
+            f"serving a simulated Franka with {loaded.name}'s surface on {host} (Ctrl-C stops)"
+        )
+
+    serve(loaded, stop=stop, ready=ready, freeze_wrench_after=freeze_wrench_after)
 
 
 @cli.command("campaign")

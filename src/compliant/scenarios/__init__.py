@@ -7,6 +7,7 @@ from .runner import (
     run,
     run_cases,
     signals,
+    simulated_builtins,
     summarize,
 )
 from .schema import (
@@ -34,6 +35,7 @@ __all__ = [
     "run",
     "run_cases",
     "signals",
+    "simulated_builtins",
     "summarize",
     "validate",
     "with_arrays",

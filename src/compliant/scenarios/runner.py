@@ -27,7 +27,8 @@ from ..models import (
 )
 from ..sim import Result, simulate
 from ..sim.schedule import setpoint_at, tangent_at
-from .schema import Scenario, ScenarioError, with_values
+from .schema import Scenario, ScenarioError, load, with_values
+from .source import builtin_names
 
 __all__ = [
     "Case",
@@ -36,6 +37,7 @@ __all__ = [
     "run",
     "run_cases",
     "signals",
+    "simulated_builtins",
     "summarize",
 ]
 
@@ -99,8 +101,18 @@ def _probe(scenario: Scenario) -> Any:
 BYTES_PER_SAMPLE = {"axis": 2048, "arm": 4096}
 
 
+def simulated_builtins() -> list[str]:
+    """The built-in scenarios that run in simulation (not the robot scenarios)."""
+    return [name for name in builtin_names() if load(name).robot is None]
+
+
 def run(scenario: Scenario) -> Result:
     """Simulate the scenario once (ignoring any sweep), on the axis or on the arm."""
+    if scenario.robot is not None:
+        raise ScenarioError(
+            f"{scenario.name} is a robot scenario: run it with compliant robot "
+            f"(try it first on the simulator: compliant robot-sim franka {scenario.name})"
+        )
     plant = "axis" if scenario.arm is None else "arm"
     require_memory(
         scenario.samples * BYTES_PER_SAMPLE[plant],

@@ -30,6 +30,7 @@ from ..models import (
     SurfaceParams,
     VirtualSurfaceParams,
 )
+from ..robot.params import RobotParams
 from .coerce import ScenarioError, build_dataclass, coerce
 from .source import builtin_names, parse_override, read, set_key
 
@@ -171,6 +172,7 @@ class Scenario:
     faults: FaultParams
     sweep: tuple[str, tuple[Any, ...]] | None
     data: dict[str, Any]
+    robot: RobotParams | None = None  # a robot scenario: the task on a real arm (SI)
 
     @property
     def samples(self) -> int:
@@ -184,6 +186,7 @@ UNIT_SYSTEMS = ("in, s", "m, s")
 _SECTIONS = {
     "axis",
     "arm",
+    "robot",
     "proximity",
     "supervisor",
     "faults",
@@ -225,8 +228,8 @@ def validate(data: dict[str, Any], where: str) -> Scenario:
     for key in required if proximity else (*required, "environment"):
         if key not in data:
             raise ScenarioError(f"{where}: missing {key!r}")
-    if ("axis" in data) == ("arm" in data):
-        raise ScenarioError(f"{where}: needs exactly one plant, an [axis] or an [arm]")
+    if sum(key in data for key in ("axis", "arm", "robot")) != 1:
+        raise ScenarioError(f"{where}: needs exactly one plant, an [axis], an [arm] or a [robot]")
     duration = coerce(data["duration"], float, "duration")
     dt = coerce(data["dt"], float, "dt")
     if not (math.isfinite(dt) and dt > 0 and math.isfinite(duration) and duration >= dt):
@@ -321,7 +324,28 @@ def validate(data: dict[str, Any], where: str) -> Scenario:
         faults=build_dataclass(FaultParams, data.get("faults", {}), "faults"),
         sweep=sweep,
         data=data,
+        robot=_robot(data, units, supervisor, mode) if "robot" in data else None,
     )
+
+
+def _robot(data: dict[str, Any], units: str, supervisor: Any, mode: str) -> RobotParams:
+    """A robot scenario's ``[robot]``: in SI, supervised with finite limits, admittance."""
+    if not units.startswith("m, s"):
+        raise ScenarioError(
+            f"units: a robot scenario is in metres, seconds and newtons ('m, s, N'), "
+            f"got {units!r}: the robot's interface is SI, and nothing is converted"
+        )
+    if supervisor is None:
+        raise ScenarioError("supervisor: a robot scenario needs a [supervisor] with limits")
+    for name in ("x_f_max", "rate_max", "F_stop"):
+        if not math.isfinite(getattr(supervisor, name)):
+            raise ScenarioError(
+                f"supervisor.{name}: a robot scenario needs a finite limit (force, "
+                f"displacement and rate limits are mandatory on hardware)"
+            )
+    if "sweep" in data or "proximity" in data or "faults" in data:
+        raise ScenarioError("robot: a robot scenario takes no [sweep], [proximity] or [faults]")
+    return build_dataclass(RobotParams, data["robot"], "robot")
 
 
 def load(name_or_path: str, overrides: list[str] | tuple[str, ...] = ()) -> Scenario:

@@ -1,0 +1,193 @@
+"""A simulated Franka that speaks libfranka's protocol: ``franky-sim`` with the scenario's
+surface, served on 127.0.0.1 (``compliant robot-sim franka SCENARIO``).
+
+``franky-sim`` (a MuJoCo FR3 behind libfranka's network protocol) is used as shipped,
+with four changes, each made by subclassing or wrapping, none by editing it:
+
+- **the surface**: a plane across the scenario's normal, ``environment.x_e`` (m) beyond
+  the tool's start pose, pushing on the tool centre point with ``F = k_e d + c_e d'``
+  (penetration ``d``, the damper only while moving in), applied to the hand through
+  MuJoCo's ``xfrc_applied`` each physics step. MuJoCo's own soft contact is nearly rigid
+  whatever its ``solref``, so its stiffness would not be the scenario's; this one is, in
+  N/m. ``environment.changes`` times count from the first contact of a press (a contact
+  after more than 0.5 s without one starts a new press), so that "the stiffness drops
+  4x at 2.5 s" means 2.5 s into the press;
+- **the wrench**: ``O_F_ext_hat_K`` (zero as shipped) reports the surface's force, as the
+  force the tool applies (libfranka's convention, the counter-force of the contact);
+- **the pose**: franky-sim 1.0.4 reports the commanded pose as ``O_T_EE`` (its forward
+  kinematics returns a reference that the next call overwrites); it is copied here, so
+  ``O_T_EE`` is the measured pose;
+- **loopback only**: its UDP socket is bound to 127.0.0.1 (as shipped, to all
+  interfaces); its TCP ports (1337 robot, 1338 gripper) are bound to 127.0.0.1.
+
+Physics runs at 1 kHz paced on absolute deadlines (the shipped pacing sleeps 1 ms after
+each step and drifts behind real time).
+"""
+
+from __future__ import annotations
+
+import math
+import socket
+import threading
+import time
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+
+__all__ = ["HOST", "TCP_OFFSET", "serve"]
+
+HOST = "127.0.0.1"
+TCP_OFFSET = 0.1034  # m: the FR3 hand's tool centre point beyond the hand frame, along its z
+RESTART_SECONDS = 0.5  # s out of contact after which a contact is a new press
+
+
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:  # np.cross costs ~20 µs on 3-vectors
+    return np.array(
+        [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+    )
+
+
+class Surface:
+    """The scenario's surface as a force on the tool centre point (module docstring)."""
+
+    def __init__(self, scenario: Any) -> None:
+        env = scenario.surface
+        self.direction = scenario.robot.direction
+        self.gap = float(env.x_e)  # m beyond the start pose, along the normal
+        self.k_en, self.c_e = float(env.k_en), float(env.c_e)
+        self.changes = sorted((float(t), float(k)) for t, k in env.changes)
+        self.plane: float | None = None  # the surface along the normal (m), set at start
+        self.contact_time: float | None = None  # sim time of the first contact
+        self.force = np.zeros(3)  # on the robot, base frame (N)
+        self.time = 0.0
+        self.left = 0.0
+        self._hand: int | None = None
+
+    def stiffness(self) -> float:
+        """``k_en`` now (N/m): the schedule counts from the first contact."""
+        k = self.k_en
+        if self.contact_time is not None:
+            for t, k_new in self.changes:
+                if self.time - self.contact_time >= t:
+                    k = k_new
+        return k
+
+    def __call__(self, sim: Any) -> None:
+        import mujoco
+
+        m, d = sim.model, sim.data
+        if self._hand is None:
+            self._hand = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "robot0_hand")
+        h = self._hand
+        self.time = float(d.time)
+        R = d.xmat[h].reshape(3, 3)
+        tcp = d.xpos[h] + R[:, 2] * TCP_OFFSET
+        along = float(self.direction @ tcp)
+        if self.plane is None:
+            self.plane = along + self.gap
+        depth = along - self.plane
+        if depth <= 0.0:
+            if self.contact_time is not None and self.time - self.left > RESTART_SECONDS:
+                self.contact_time = None  # a new press: the schedule starts again
+            if self.force.any():
+                d.xfrc_applied[h] = 0.0
+                self.force = np.zeros(3)
+            return
+        if self.contact_time is None:
+            self.contact_time = self.time
+        self.left = self.time  # the last time in contact
+        v = np.zeros(6)
+        mujoco.mj_objectVelocity(m, d, mujoco.mjtObj.mjOBJ_BODY, h, v, 0)  # [angular, linear]
+        rate = float(self.direction @ (v[3:] + _cross(v[:3], tcp - d.xpos[h])))
+        push = self.stiffness() * depth + (self.c_e * rate if rate > 0 else 0.0)
+        self.force = -max(push, 0.0) * self.direction
+        d.xfrc_applied[h, :3] = self.force
+        d.xfrc_applied[h, 3:] = _cross(tcp - d.xipos[h], self.force)  # about the COM
+
+
+def _robot_class(base: type, surface: Surface) -> type:
+    """franky-sim's robot, reporting the measured pose and the surface's wrench."""
+
+    class Robot(base):
+        def kinematics(self, q: Any) -> Any:
+            return super().kinematics(q).copy()  # not the reference the next call overwrites
+
+        @property
+        def state(self) -> Any:
+            s = super().state
+            applied = -surface.force  # the force the tool applies on the surface
+            wrench = (*applied.tolist(), 0.0, 0.0, 0.0)  # at the tool centre point
+            R = self.kinematics(np.array(self._get_state().q)).rotation
+            local = (*(R.T @ applied).tolist(), 0.0, 0.0, 0.0)
+            return s.replace(O_F_ext_hat_K=wrench, K_F_ext_hat_K=local)
+
+    return Robot
+
+
+def _loopback_udp() -> None:
+    """Bind franky-sim's per-client UDP socket to 127.0.0.1 (it binds all interfaces)."""
+    import franky_sim.franka_server as server
+
+    if getattr(server.FrankaServer, "_compliant_loopback", False):
+        return
+    setup = server.FrankaServer._setup_udp_connection
+
+    def _setup_udp_connection(self: Any, network_udp_port: int) -> None:
+        setup(self, network_udp_port)
+        self._FrankaServer__udp_socket.close()
+        sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        sock.bind((HOST, 0))
+        sock.setblocking(False)
+        self._FrankaServer__udp_socket = sock
+        self._FrankaServer__udp_receiver = server.NonBlockingReceiver(sock)
+
+    server.FrankaServer._setup_udp_connection = _setup_udp_connection
+    server.FrankaServer._compliant_loopback = True
+
+
+def serve(
+    scenario: Any,
+    *,
+    stop: threading.Event,
+    ready: Callable[[str], None] = print,
+    freeze_wrench_after: float = math.inf,
+) -> None:
+    """Serve a simulated Franka with ``scenario``'s surface on 127.0.0.1 until ``stop``.
+
+    ``ready`` is told the address once clients may connect. ``freeze_wrench_after`` (s
+    of simulated time after the first contact): from then on the reported wrench no
+    longer changes, a stale force stream, for testing a loop's watchdog.
+    """
+    from franky_sim import SimulationServer
+    from franky_sim.mujoco_simulator import MujocoSimulator
+
+    _loopback_udp()
+    surface = Surface(scenario)
+    with MujocoSimulator() as sim:
+        robot = sim.add_robot()
+        robot.__class__ = _robot_class(type(robot), surface)
+        sim.register_pre_step_callback(surface)
+        frozen: dict[str, Any] = {}
+        if math.isfinite(freeze_wrench_after):
+            state = type(robot).state
+
+            def stale(self: Any) -> Any:
+                s = state.fget(self)
+                t = surface.contact_time
+                if t is not None and surface.time - t >= freeze_wrench_after:
+                    return s.replace(O_F_ext_hat_K=frozen.setdefault("w", s.O_F_ext_hat_K))
+                return s
+
+            robot.__class__ = type("StaleRobot", (type(robot),), {"state": property(stale)})
+        with SimulationServer(sim, hostname_candidates=[HOST]) as server:
+            ready(f"{HOST}")
+            deadline = time.perf_counter()
+            while not stop.is_set():
+                server.run_once(realtime=False)
+                deadline += 0.001
+                delay = deadline - time.perf_counter()
+                if delay > 0:
+                    time.sleep(delay)
+                elif delay < -0.05:  # far behind: start again from now
+                    deadline = time.perf_counter()

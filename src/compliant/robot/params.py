@@ -1,0 +1,86 @@
+"""What a robot scenario says about the robot: the task frame's compliant axis, the
+guarded approach, the taring, the retraction and the watchdog (SI units, always).
+
+No robot library is imported here: a robot scenario validates without one.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .._numeric import check_params
+
+__all__ = ["NORMALS", "RobotParams"]
+
+#: The base-frame directions a scenario may name as the surface normal, pointing into it.
+NORMALS = {
+    "+x": (1.0, 0.0, 0.0),
+    "-x": (-1.0, 0.0, 0.0),
+    "+y": (0.0, 1.0, 0.0),
+    "-y": (0.0, -1.0, 0.0),
+    "+z": (0.0, 0.0, 1.0),
+    "-z": (0.0, 0.0, -1.0),
+}
+
+
+@dataclass(frozen=True, slots=True)
+class RobotParams:
+    """The force task on a robot, in m, s and N.
+
+    - ``normal``: the base-frame direction that points into the surface (``"-z"``: press
+      down); the force loop runs along it, the other axes and the orientation hold the
+      pose the robot started in.
+    - ``tare_time`` (s): the force reading averaged at rest before moving, and subtracted
+      from every later sample (bias taring).
+    - ``approach_speed`` (m/s), ``contact_force`` (N), ``approach_max`` (m): the guarded
+      approach moves the reference along the normal at ``approach_speed`` until the
+      tared force exceeds ``contact_force``, then hands over to the force compensator at
+      the pose reached (its ``x_f`` starts at 0: no jump); no contact within
+      ``approach_max`` is a fault.
+    - ``retract`` (m), ``retract_speed`` (m/s): at the end, back off the surface by
+      ``retract`` at ``retract_speed``, then hold.
+    - ``late_period`` (s): a control period longer than this is a deadline miss;
+      ``max_gap`` (s): a gap between two samples longer than this is a fault;
+      ``stale_samples``: this many samples in a row with a bit-identical wrench is a
+      stale force stream (each such sample is a dropped one for the supervisor).
+    """
+
+    normal: str = "-z"
+    tare_time: float = 0.2
+    approach_speed: float = 0.01
+    contact_force: float = 2.0
+    approach_max: float = 0.1
+    retract: float = 0.03
+    retract_speed: float = 0.02
+    late_period: float = 0.002
+    max_gap: float = 0.05
+    stale_samples: int = 20
+
+    def __post_init__(self) -> None:
+        if self.normal not in NORMALS:
+            raise ValueError(
+                f"RobotParams.normal must be one of {', '.join(NORMALS)}, got {self.normal!r}"
+            )
+        check_params(
+            self,
+            positive=(
+                "approach_speed",
+                "contact_force",
+                "approach_max",
+                "retract_speed",
+                "late_period",
+                "max_gap",
+            ),
+            nonnegative=("tare_time", "retract"),
+        )
+        if not (isinstance(self.stale_samples, int) and self.stale_samples >= 1):
+            raise ValueError(
+                f"RobotParams.stale_samples must be an integer >= 1, got {self.stale_samples!r}"
+            )
+
+    @property
+    def direction(self) -> np.ndarray:
+        """The unit normal, into the surface, in the base frame."""
+        return np.array(NORMALS[self.normal])

@@ -1,0 +1,168 @@
+"""The force loop on a simulated Franka, through the real client library (pylibfranka)
+and the real protocol (franky-sim), in real time; and what `compliant robot` refuses."""
+
+import importlib.util
+import json
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pandas as pd
+import pytest
+
+COMPLIANT = [sys.executable, "-m", "compliant.cli"]
+EXTRAS = all(importlib.util.find_spec(m) for m in ("franky_sim", "pylibfranka"))
+needs_sim = pytest.mark.skipif(
+    not EXTRAS, reason="the optional extra 'franka-sim' (franky-sim, pylibfranka) is not installed"
+)
+
+
+class Simulator:
+    """``compliant robot-sim franka SCENARIO`` in its own process, until stopped."""
+
+    def __init__(self, *options: str, scenario: str = "franka-press") -> None:
+        command = [*COMPLIANT, "robot-sim", "franka", scenario, *options]
+        self.process = subprocess.Popen(command, stdout=subprocess.PIPE, text=True)
+        line = self.process.stdout.readline()  # printed once clients may connect
+        assert "serving a simulated Franka" in line, line
+
+    def stop(self, kill: bool = False) -> None:
+        self.process.kill() if kill else self.process.terminate()
+        self.process.wait(timeout=20)
+        self.process.stdout.close()
+
+
+@pytest.fixture
+def simulator(request):
+    sim = Simulator(*getattr(request, "param", ()))
+    yield sim
+    sim.stop()
+
+
+def robot(out, *options):
+    command = [*COMPLIANT, "robot", "franka-press", "--robot", "franka", "--host", "127.0.0.1"]
+    return subprocess.run([*command, "--out", str(out), *options], capture_output=True, text=True)
+
+
+def read(out):
+    return pd.read_csv(out / "timeseries.csv"), json.loads((out / "summary.json").read_text())
+
+
+@pytest.mark.robot
+@needs_sim
+def test_franka_press_reaches_the_force_recovers_after_the_drop_and_retracts(simulator, tmp_path):
+    done = robot(tmp_path)
+    assert done.returncode == 0, done.stdout + done.stderr
+    data, summary = read(tmp_path)
+    assert summary["ending"] == "completed" and summary["faults"] == []
+    press = data[data.phase == 2]
+    t = press.t - press.t.iloc[0]
+    before = press.F[(t > 2.0) & (t < 2.45)]
+    assert abs(before.mean() - 10.0) < 0.5  # 10 N reached before the drop
+    after = press.F[t > 2.5]
+    assert after.min() < 8.0  # the drop happened: the surface softened 4x
+    assert abs(press.F.iloc[-1] - 10.0) < 0.5  # back within 5% by the end
+    assert summary["verdict"]["stable"] is True
+    contact = summary["contact_at_m"]
+    assert data.x.iloc[-1] < contact - 0.02 and data.F.iloc[-1] == 0.0  # retracted, free
+    assert summary["timing"]["periods"] == len(data) - 1
+
+
+@pytest.mark.robot
+@needs_sim
+def test_a_lost_connection_is_a_fault_and_the_run_is_kept(tmp_path):
+    sim = Simulator()
+    client = subprocess.Popen(
+        [
+            *COMPLIANT,
+            "robot",
+            "franka-press",
+            "--robot",
+            "franka",
+            "--host",
+            "127.0.0.1",
+            "--out",
+            str(tmp_path),
+        ],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    time.sleep(4.0)  # pressing by now
+    sim.stop(kill=True)
+    stopped = time.perf_counter()
+    out, err = client.communicate(timeout=30)
+    assert time.perf_counter() - stopped < 10.0  # noticed within seconds
+    assert client.returncode == 1, out + err
+    data, summary = read(tmp_path)
+    assert summary["faults"][0]["kind"] == "connection" and summary["ending"] == "fault"
+    assert len(data) > 1000  # what was recorded before is written
+
+
+@pytest.mark.robot
+@needs_sim
+@pytest.mark.parametrize("simulator", [("--freeze-wrench-after", "1.0")], indirect=True)
+def test_a_stale_force_stream_faults_and_retracts(simulator, tmp_path):
+    done = robot(tmp_path)
+    assert done.returncode == 1, done.stdout + done.stderr
+    data, summary = read(tmp_path)
+    kinds = [f["kind"] for f in summary["faults"]]
+    assert "dropout" in kinds, kinds
+    press = data[data.phase == 2]
+    faulted = press.t > press.t.iloc[0] + 1.5
+    assert np.all(np.diff(press.x_c[faulted]) <= 1e-12)  # the supervisor retracts: never in
+
+
+def refused(*args):
+    done = subprocess.run([*COMPLIANT, *args], capture_output=True, text=True, timeout=60)
+    assert done.returncode == 2 and "Traceback" not in done.stderr, done.stderr
+    assert len(done.stderr.strip().splitlines()) == 1, done.stderr
+    return done.stderr
+
+
+def test_a_robot_scenario_without_limits_is_refused_naming_the_field(tmp_path):
+    message = refused(
+        "robot",
+        "franka-press",
+        "--robot",
+        "franka",
+        "--host",
+        "127.0.0.1",
+        "--out",
+        str(tmp_path),
+        "--set",
+        "supervisor.F_stop=inf",
+    )
+    assert "supervisor.F_stop" in message
+
+
+def test_a_robot_scenario_not_in_si_is_refused(tmp_path):
+    message = refused(
+        "robot",
+        "franka-press",
+        "--robot",
+        "franka",
+        "--host",
+        "127.0.0.1",
+        "--out",
+        str(tmp_path),
+        "--set",
+        "units='in, s, lbf'",
+    )
+    assert "units" in message and "m, s, N" in message
+
+
+@needs_sim
+def test_an_unreachable_host_is_refused_within_seconds(tmp_path):
+    start = time.perf_counter()
+    message = refused(
+        "robot", "franka-press", "--robot", "franka", "--host", "127.0.0.1", "--out", str(tmp_path)
+    )
+    assert time.perf_counter() - start < 15.0
+    assert "no robot answers" in message
+
+
+def test_a_robot_scenario_is_not_simulated_by_run(tmp_path):
+    message = refused("run", "franka-press", "--out", str(tmp_path))
+    assert "compliant robot" in message
