@@ -64,8 +64,8 @@ def test_franka_press_reaches_the_force_recovers_after_the_drop_and_retracts(sim
     assert after.min() < 8.0  # the drop happened: the surface softened 4x
     assert abs(press.F.iloc[-1] - 10.0) < 0.5  # back within 5% by the end
     assert summary["verdict"]["stable"] is True
-    contact = summary["contact_at_m"]
-    assert data.x.iloc[-1] < contact - 0.02 and data.F.iloc[-1] == 0.0  # retracted, free
+    backed_off = press.x.iloc[-1] - data.x.iloc[-1]
+    assert 0.025 < backed_off < 0.035 and data.F.iloc[-1] == 0.0  # retracted 3 cm, free
     assert summary["timing"]["periods"] == len(data) - 1
 
 
