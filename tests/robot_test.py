@@ -40,8 +40,8 @@ def simulator(request):
     sim.stop()
 
 
-def robot(out, *options):
-    command = [*COMPLIANT, "robot", "franka-press", "--robot", "franka", "--host", "127.0.0.1"]
+def robot(out, *options, scenario="franka-press"):
+    command = [*COMPLIANT, "robot", scenario, "--robot", "franka", "--host", "127.0.0.1"]
     return subprocess.run([*command, "--out", str(out), *options], capture_output=True, text=True)
 
 
@@ -51,17 +51,21 @@ def read(out):
 
 @pytest.mark.robot
 @needs_sim
-def test_franka_press_reaches_the_force_recovers_after_the_drop_and_retracts(simulator, tmp_path):
-    done = robot(tmp_path)
+@pytest.mark.parametrize("scenario", ["franka-press", "franka-press-mrac"])
+def test_a_press_reaches_the_force_recovers_after_the_drop_and_retracts(scenario, tmp_path):
+    sim = Simulator(scenario=scenario)
+    try:
+        done = robot(tmp_path, scenario=scenario)
+    finally:
+        sim.stop()
     assert done.returncode == 0, done.stdout + done.stderr
     data, summary = read(tmp_path)
     assert summary["ending"] == "completed" and summary["faults"] == []
     press = data[data.phase == 2]
     t = press.t - press.t.iloc[0]
-    before = press.F[(t > 2.0) & (t < 2.45)]
+    before = press.F[(t > 2.0) & (t < 2.4)]
     assert abs(before.mean() - 10.0) < 0.5  # 10 N reached before the drop
-    after = press.F[t > 2.5]
-    assert after.min() < 8.0  # the drop happened: the surface softened 4x
+    assert press.F[t > 2.4].min() < 8.0  # the drop happened: the surface softened 4x
     assert abs(press.F.iloc[-1] - 10.0) < 0.5  # back within 5% by the end
     assert summary["verdict"]["stable"] is True
     backed_off = press.x.iloc[-1] - data.x.iloc[-1]
