@@ -10,6 +10,7 @@ import time
 import numpy as np
 import pandas as pd
 import pytest
+from mcap.reader import make_reader
 
 COMPLIANT = [sys.executable, "-m", "compliant.cli"]
 EXTRAS = all(importlib.util.find_spec(m) for m in ("franky_sim", "pylibfranka"))
@@ -55,7 +56,7 @@ def read(out):
 def test_a_press_reaches_the_force_recovers_after_the_drop_and_retracts(scenario, tmp_path):
     sim = Simulator(scenario=scenario)
     try:
-        done = robot(tmp_path, scenario=scenario)
+        done = robot(tmp_path, "--mcap", scenario=scenario)
     finally:
         sim.stop()
     assert done.returncode == 0, done.stdout + done.stderr
@@ -71,6 +72,9 @@ def test_a_press_reaches_the_force_recovers_after_the_drop_and_retracts(scenario
     backed_off = press.x.iloc[-1] - data.x.iloc[-1]
     assert 0.025 < backed_off < 0.035 and data.F.iloc[-1] == 0.0  # retracted 3 cm, free
     assert summary["timing"]["periods"] == len(data) - 1
+    with (tmp_path / "run.mcap").open("rb") as f:
+        topics = {c.topic for c in make_reader(f).get_summary().channels.values()}
+    assert {"/force", "/motion", "/robot", "/law"} <= topics
 
 
 @pytest.mark.robot

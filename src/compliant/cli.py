@@ -219,6 +219,7 @@ def _verdict_line(v: dict[str, Any]) -> str:
 @click.option(
     "--set", "overrides", multiple=True, metavar="KEY=VALUE", help="Override a scenario field."
 )
+@click.option("--mcap", "mcap", is_flag=True, help="Also write run.mcap (Foxglove, PlotJuggler).")
 @_user_errors
 def robot_command(
     scenario: str,
@@ -228,6 +229,7 @@ def robot_command(
     dry_run: bool,
     realtime: str | None,
     overrides: tuple[str, ...],
+    mcap: bool,
 ) -> None:
     """Run SCENARIO's force task on a robot; write its files to --out."""
     from .control import ControlStage
@@ -260,6 +262,11 @@ def robot_command(
         summary["verdict"] = pressed.summary()["verdict"]
         summary["stable"] = summary["verdict"]["stable"]
     write_json(folder / "summary.json", summary)
+    if mcap:
+        from .report.mcap_log import write_mcap
+
+        write = functools.partial(write_mcap, result=result, scenario=loaded.data, summary=summary)
+        write_atomic(folder / "run.mcap", write)
     timing = result.meta["timing"]
     click.echo(f"wrote {folder}/timeseries.csv and summary.json ({result.meta['ending']})")
     click.echo(

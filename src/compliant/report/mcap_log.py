@@ -40,6 +40,7 @@ TOPICS: dict[str, dict[str, str]] = {
         "x_f": "{L}",
         "k_e": "{F}/{L}",
     },
+    "/robot": {"phase": "0 tare, 1 approach, 2 force, 3 retract", "period": "s"},
     "/arm": {
         "s": "{L}",
         "s_r": "{L}",

@@ -159,7 +159,9 @@ def run_robot(scenario: Any, robot: Robot, stage: ControlStage) -> Result:
         robot.stop()
     for f in stage.faults:
         faults.append(_fault(f.sample * dt, f.kind, f.detail))
-    return _result(rows, logged, stage, faults, ending, contact, bias, task.late_period)
+    result = _result(rows, logged, stage, faults, ending, contact, bias, task.late_period)
+    result.meta["units"] = scenario.units
+    return result
 
 
 def _pose(origin: np.ndarray, d: np.ndarray, x: float) -> np.ndarray:
