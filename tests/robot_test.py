@@ -3,6 +3,7 @@ and the real protocol (franky-sim), in real time; and what `compliant robot` ref
 
 import importlib.util
 import json
+import signal
 import subprocess
 import sys
 import time
@@ -120,6 +121,47 @@ def test_a_stale_force_stream_faults_and_retracts(simulator, tmp_path):
     press = data[data.phase == 2]
     faulted = press.t > press.t.iloc[0] + 1.5
     assert np.all(np.diff(press.x_c[faulted]) <= 1e-12)  # the supervisor retracts: never in
+
+
+@pytest.mark.robot
+@needs_sim
+def test_a_dry_run_reads_and_computes_but_moves_nothing(simulator, tmp_path):
+    done = robot(tmp_path, "--dry-run")
+    assert done.returncode == 1, done.stdout + done.stderr  # no motion: no contact found
+    data, summary = read(tmp_path)
+    assert summary["dry_run"] is True
+    assert [f["kind"] for f in summary["faults"]] == ["no contact"]
+    assert data.x.abs().max() < 1e-3 and data.x_c.max() > 0.07  # commanded 8 cm, never sent
+    assert summary["timing"]["period_median_ms"] == pytest.approx(1.0)  # read every period
+
+
+@pytest.mark.robot
+@needs_sim
+def test_a_late_period_is_a_fault(simulator, tmp_path):
+    client = subprocess.Popen(
+        [
+            *COMPLIANT,
+            "robot",
+            "franka-press",
+            "--robot",
+            "franka",
+            "--host",
+            "127.0.0.1",
+            "--out",
+            str(tmp_path),
+        ],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    time.sleep(3.0)
+    client.send_signal(signal.SIGSTOP)  # the client misses 300 ms of the robot's periods
+    time.sleep(0.3)
+    client.send_signal(signal.SIGCONT)
+    out, err = client.communicate(timeout=30)
+    assert client.returncode == 1, out + err
+    data, summary = read(tmp_path)
+    assert summary["faults"][0]["kind"] == "late" and summary["ending"] == "fault"
 
 
 def refused(*args):
