@@ -162,6 +162,7 @@ def test_a_late_period_is_a_fault(simulator, tmp_path):
     assert client.returncode == 1, out + err
     data, summary = read(tmp_path)
     assert summary["faults"][0]["kind"] == "late" and summary["ending"] == "fault"
+    assert data.t.iloc[-1] < 5.0  # the task ended there, holding: not pressed on late
 
 
 def refused(*args):
