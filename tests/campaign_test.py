@@ -11,7 +11,7 @@ import pytest
 from compliant.analysis import k_e_max_continuous, linearise
 from compliant.campaign import chunks_of, load_campaign, metrics, run_campaign
 from compliant.control import PIDParams
-from compliant.scenarios import ScenarioError, load, run
+from compliant.scenarios import ScenarioError, load, run, with_values
 
 SMALL = """
 name = "small"
@@ -281,3 +281,41 @@ set = ["environment.changes=[]", "{velocity}"]
             ),
             rel=1e-9,
         )
+
+
+def test_supervised_arm_and_proximity_scenarios_are_campaign_material(tmp_path):
+    path = tmp_path / "mixed.toml"
+    path.write_text(
+        """
+name = "mixed"
+duration = 1.0
+[axes."environment.k_en"]
+values = [50.0, 100.0]
+[[controllers]]
+name = "supervised"
+scenario = "fault-nonfinite"
+set = ["faults.nonfinite=[0.5]"]
+[[controllers]]
+name = "arm"
+scenario = "paper-6.1-arm"
+[[controllers]]
+name = "follow"
+scenario = "proximity-follow"
+"""
+    )
+    spec = load_campaign(str(path))
+    chunks = chunks_of(spec)
+    arm = [runs for runs in chunks.values() if runs[0]["controller"] == "arm"]
+    assert [len(runs) for runs in arm] == [1, 1]  # one arm run a task
+    results = run_campaign(spec, tmp_path / "out")
+    assert len(results) == 6
+    for row in results.itertuples():
+        base = spec.base(row.controller)
+        alone = run(with_values(base, {"environment.k_en": row._3}))
+        c = alone.columns
+        contact = row.controller != "follow" or base.proximity.mode != "avoid"
+        expected = metrics(c["t"], c["F"], c["F_target"], contact=contact)
+        assert row.stable == expected["stable"]
+        assert row.iae == pytest.approx(expected["iae"], rel=1e-12)
+        assert row.faults == len(alone.meta["faults"])
+    assert (results[results.controller == "supervised"]["faults"] > 0).all()  # the NaN at 0.5 s

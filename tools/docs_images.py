@@ -3,12 +3,14 @@
 ``python tools/docs_images.py`` runs the commands (in a temporary folder) and copies
 their figures into docs/img; ``tests/docs_images_test.py`` runs them again and checks
 that docs/img holds what they make. ``--slow`` adds the campaign figures (a minute and
-more on two cores).
+more on two cores) and the robot comparison (a simulated Franka served in real time:
+the extra ``franka-sim``).
 """
 
 from __future__ import annotations
 
 import shutil
+import subprocess
 import sys
 import tempfile
 from pathlib import Path
@@ -45,6 +47,15 @@ COMMANDS = {
         "{out}",
     ],
     "uniformity": ["campaign", "paper-uniformity", "--workers", "2", "--out", "{out}"],
+    "robot": [
+        "compare",
+        "{out}/simulated Franka",
+        "{out}/arm model",
+        "--out",
+        "{out}/franka-vs-arm.png",
+        "--title",
+        "franka-press on the simulated Franka (franky-sim) and on the project's arm model",
+    ],
 }
 
 #: docs/img name -> (folder, file the command writes)
@@ -77,13 +88,38 @@ IMAGES = {
     "rlocus-lag-feedforward.png": ("lag-ff", "rlocus.png"),
     "uniformity-metrics.png": ("uniformity", "metrics.png"),
     "uniformity-stability.png": ("uniformity", "stability.png"),
+    "franka-vs-arm.png": ("robot", "franka-vs-arm.png"),
 }
-SLOW = {"uniformity"}
+SLOW = {"uniformity", "robot"}
+
+
+def robot_runs(out: Path) -> None:
+    """The two runs the robot comparison draws: franka-press on a simulated Franka
+    (served in its own process, on 127.0.0.1) and franka-press-arm on the arm model."""
+    cli = [sys.executable, "-m", "compliant.cli"]
+    server = subprocess.Popen([*cli, "robot-sim", "franka", "franka-press"], stdout=subprocess.PIPE)
+    try:
+        assert server.stdout is not None and server.stdout.readline()  # serving
+        robot = ["robot", "franka-press", "--robot", "franka", "--host", "127.0.0.1"]
+        subprocess.run([*cli, *robot, "--out", str(out / "simulated Franka")], check=True)
+    finally:
+        server.terminate()
+        server.wait()
+        if server.stdout is not None:
+            server.stdout.close()
+    run = [*cli, "run", "franka-press-arm", "--out", str(out / "arm model")]
+    subprocess.run(run, check=False)  # its verdict may exit 1 (the arm model rings)
+
+
+#: Runs a folder's command needs first.
+BEFORE = {"robot": robot_runs}
 
 
 def make(root: Path, folders: set[str]) -> dict[str, Path]:
     """Run the commands of ``folders`` under ``root``; the docs images they made, by name."""
     for folder in sorted(folders):
+        if folder in BEFORE:
+            BEFORE[folder](root / folder)
         args = [a.replace("{out}", str(root / folder)) for a in COMMANDS[folder]]
         try:
             main(args)

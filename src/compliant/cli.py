@@ -315,6 +315,29 @@ def robot_sim_command(kind: str, scenario: str, freeze_wrench_after: float) -> N
     serve(loaded, stop=stop, ready=ready, freeze_wrench_after=freeze_wrench_after)
 
 
+@cli.command("compare")
+@click.argument("folders", nargs=-1, required=True, type=FOLDER)
+@click.option("--out", "out", required=True, type=click.Path(dir_okay=False), help="PNG file.")
+@click.option("--title", default="force from contact", help="The figure's title.")
+@_user_errors
+def compare_command(folders: tuple[Path, ...], out: str, title: str) -> None:
+    """Draw the force of run FOLDERS (compliant run or robot) on one figure, in newtons."""
+    from .report.figures import plot_compare
+    from .report.outputs import write_atomic
+    from .sim import Result
+
+    runs = {}
+    for folder in folders:
+        csv, summary = folder / "timeseries.csv", folder / "summary.json"
+        if not (csv.is_file() and summary.is_file()):
+            raise ValueError(f"{folder}: not a run folder (no timeseries.csv and summary.json)")
+        meta = json.loads(summary.read_text())
+        runs[folder.name] = Result(Result.read_csv(csv).columns, {"units": meta.get("units", "")})
+    path = Path(out)
+    write_atomic(path, functools.partial(plot_compare, runs, title=title))
+    click.echo(f"wrote {path}")
+
+
 @cli.command("campaign")
 @click.argument("campaign")
 @click.option("--out", "out", required=True, type=FOLDER, help="Output folder.")

@@ -32,8 +32,10 @@ from ..control.registry import COMPENSATORS
 from ..control.stage import ControlStage
 from ..models import ForceSensor, ServoAxis, Surface
 from ..report.outputs import write_atomic
-from ..scenarios import ARRAY_SECTIONS, Scenario, ScenarioError, with_arrays, with_values
+from ..scenarios import ARRAY_SECTIONS, Scenario, ScenarioError, run, with_arrays, with_values
+from ..sim import SimulationDivergedError
 from ..sim.compiled import BYTES_PER_LOOP, Loops, run_loops, stack_params
+from ..sim.metrics import metrics
 from ..sim.schedule import Schedule
 from .spec import Campaign
 
@@ -44,7 +46,8 @@ def chunks_of(campaign: Campaign) -> dict[str, list[dict[str, Any]]]:
     """The campaign's runs cut into chunks, by a stable id ``<controller>-<chunk>``.
 
     A chunk holds runs of one controller that share the control period (a ``dt`` axis
-    makes several groups), since the batch engine steps its loops together.
+    makes several groups), since the compiled engine steps its loops together; an arm
+    scenario's chunks hold one run each.
     """
     out: dict[str, list[dict[str, Any]]] = {}
     runs = campaign.runs()
@@ -53,7 +56,7 @@ def chunks_of(campaign: Campaign) -> dict[str, list[dict[str, Any]]]:
         for r in runs:
             if r["controller"] == c.name:
                 groups.setdefault(_group(campaign, r), []).append(r)
-        size = campaign.chunk_size
+        size = 1 if campaign.base(c.name).arm is not None else campaign.chunk_size
         chunks = [g[k : k + size] for g in groups.values() for k in range(0, len(g), size)]
         for k, chunk in enumerate(chunks):
             out[f"{ci:02d}-{k:05d}"] = chunk
@@ -74,13 +77,19 @@ def _group(campaign: Campaign, run: dict[str, Any]) -> tuple[Any, ...]:
 
 def _scenario(base: Scenario, campaign: Campaign, run: dict[str, Any]) -> Scenario:
     scenario = with_values(base, {key: run[key] for key in campaign.axes})
-    if scenario.axis is None or scenario.proximity is not None or scenario.supervisor is not None:
-        raise ScenarioError(
-            f"{scenario.name}: campaigns run one-axis contact scenarios, unsupervised"
-        )
-    if scenario.faults.active or scenario.sweep is not None:
-        raise ScenarioError(f"{scenario.name}: campaigns take no [faults] or [sweep]")
+    if scenario.robot is not None:
+        raise ScenarioError(f"{scenario.name}: a robot scenario is no campaign material")
+    if scenario.sweep is not None:
+        raise ScenarioError(f"{scenario.name}: campaigns take no [sweep] (make it an axis)")
     return scenario
+
+
+def compiled(scenario: Scenario) -> bool:
+    """Whether the compiled engine runs ``scenario``: one-axis, in contact, unsupervised,
+    without injected faults. The others run one by one in the scalar loops (the arm one
+    run per chunk, so that Dask spreads them), slowly but with the same metrics."""
+    plain = scenario.supervisor is None and scenario.proximity is None
+    return scenario.axis is not None and plain and not scenario.faults.active
 
 
 def stacked(scenarios: list[Scenario]) -> Scenario:
@@ -153,18 +162,45 @@ def _chunk_scenario(campaign: Campaign, runs: list[dict[str, Any]]) -> Scenario:
     return stacked([first, *(_scenario(base, campaign, r) for r in runs[1:])])
 
 
+METRICS = ("stable", "rise_time", "settling_time", "overshoot", "steady_state_error")
+
+
 def run_chunk(campaign: Campaign, runs: list[dict[str, Any]]) -> pd.DataFrame:
     """Simulate one chunk (one controller) and return a row of metrics per run."""
-    loops = loops_of(_chunk_scenario(campaign, runs), len(runs))
+    scenario = _chunk_scenario(campaign, runs)
+    if not compiled(scenario):
+        return _run_one_by_one(campaign, runs)
+    loops = loops_of(scenario, len(runs))
     out = run_loops(loops)
-    names = ("stable", "rise_time", "settling_time", "overshoot", "steady_state_error")
-    columns = {name: out[name] for name in (*names, "peak_force", "iae")}
+    columns = {name: out[name] for name in (*METRICS, "peak_force", "iae")}
     for gain in loops.stage.gains:
         columns[f"final_{gain}"] = out["final"][gain]
     frame = pd.DataFrame(runs)
     for name, values in columns.items():
         frame[name] = np.asarray(values, dtype=bool if name == "stable" else float)
+    frame["faults"] = 0
     return frame
+
+
+def _run_one_by_one(campaign: Campaign, runs: list[dict[str, Any]]) -> pd.DataFrame:
+    """The runs of a chunk the compiled engine does not take, each in its scalar loop."""
+    base = campaign.base(runs[0]["controller"])
+    rows = []
+    for r in runs:
+        scenario = _scenario(base, campaign, r)
+        contact = scenario.proximity is None or scenario.proximity.mode != "avoid"
+        try:
+            result = run(scenario)
+        except SimulationDivergedError:  # non-finite: unstable, nothing to measure
+            rows.append({**r, "stable": False, "faults": 0})
+            continue
+        c = result.columns
+        row = {**r, **metrics(c["t"], c["F"], c["F_target"], contact=contact)}
+        for gain in result.meta.get("adapted_gains", []):
+            row[f"final_{gain}"] = float(c[gain][-1])
+        row["faults"] = len(result.meta.get("faults", []))
+        rows.append(row)
+    return pd.DataFrame(rows)
 
 
 IDENTITY_KEY = b"compliant.chunk"

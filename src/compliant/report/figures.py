@@ -20,6 +20,7 @@ from .labels import title as wrap
 
 __all__ = [
     "plot_adaptive_pid",
+    "plot_compare",
     "plot_force",
     "plot_gains",
     "plot_proximity",
@@ -377,3 +378,38 @@ def write_analysis_figures(
         units=units,
     )
     write_atomic(folder / "sampled-limit.png", draw)
+
+
+def plot_compare(runs: dict[str, Result], path: str | Path, *, title: str) -> Path:
+    """The force of several runs from their contact, in newtons: a robot's run from the
+    start of its force phase, a simulated one from ``t = 0`` (it starts in contact); a
+    run in inch and pound-force is converted (1 lbf = 4.4482 N) so that they share axes."""
+    from ..arm.units import LBF
+
+    fig, ax = plt.subplots(figsize=(8.8, 3.8))
+    for i, (label, result) in enumerate(runs.items()):
+        c = result.columns
+        start = 0
+        if "phase" in c:
+            pressing = np.flatnonzero(c["phase"] == 2)
+            start, stop = (pressing[0], pressing[-1] + 1) if len(pressing) else (0, 0)
+        else:
+            stop = len(c["t"])
+        scale = LBF if _units(result).startswith("in") else 1.0
+        t = c["t"][start:stop] - c["t"][start]
+        colour = f"C{i}"
+        ax.plot(t, c["F"][start:stop] * scale, color=colour, lw=1.4, label=f"{label}: F")
+        ax.plot(
+            t,
+            c["F_target"][start:stop] * scale,
+            color=colour,
+            lw=1.0,
+            ls="--",
+            label=f"{label}: target",
+        )
+    ax.set_xlabel("time from contact (s)")
+    ax.set_ylabel("force along the normal (N)")
+    ax.grid(alpha=0.3)
+    ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8, frameon=False)
+    ax.set_title(wrap(title, 70), fontsize=10)
+    return _save(fig, path)
