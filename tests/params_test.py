@@ -10,6 +10,7 @@ from compliant.control import (
     AdaptivePIDParams,
     AdaptivePIDVelocityParams,
     AdaptivePIParams,
+    EstimatorParams,
     ImpedanceParams,
     LagFeedforwardParams,
     LagParams,
@@ -28,6 +29,7 @@ from compliant.models import (
     SurfaceParams,
     VirtualSurfaceParams,
 )
+from compliant.robot.params import RobotParams
 
 
 # class, valid keyword arguments, fields that must be > 0, fields that must be >= 0
@@ -84,6 +86,20 @@ CASES = [
     (ProximitySensorParams, dict(noise_std=0.1), {"d_near", "resistor"}, {"noise_std"}),
     (ProfileParams, dict(amplitude=0.5), {"wavelength"}, {"amplitude"}),
     (VirtualSurfaceParams, dict(radius=2.0), {"k_w", "margin"}, {"radius"}),
+    (EstimatorParams, dict(lam=0.99), {"lam", "P0", "k_e0", "x_min"}, {"c_e0", "F_min"}),
+    (
+        RobotParams,
+        dict(normal="-z"),
+        {
+            "approach_speed",
+            "contact_force",
+            "approach_max",
+            "retract_speed",
+            "late_period",
+            "max_gap",
+        },
+        {"tare_time", "retract"},
+    ),
 ]
 
 IDS = [case[0].__name__ for case in CASES]
@@ -139,7 +155,12 @@ def test_every_parameter_class_of_the_library_is_in_the_table():
     import importlib
 
     exported = set()
-    for module in ("compliant.control", "compliant.models", "compliant.arm"):
+    for module in (
+        "compliant.control",
+        "compliant.models",
+        "compliant.arm",
+        "compliant.robot.params",
+    ):
         for name in importlib.import_module(module).__all__:
             if name.endswith("Params"):
                 exported.add(getattr(importlib.import_module(module), name))

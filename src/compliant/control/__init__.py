@@ -6,6 +6,7 @@ Section 5): :class:`Lag`, :func:`damping_control`, :class:`LagFeedforward`,
 :class:`Impedance`, :class:`StabilityBeta`, :class:`MRACompliance`. Cartesian use
 (Section 2): :class:`CartesianCompliance`. Every loop turns a sample into a command
 through :class:`ControlStage`, with a :class:`Supervisor` as its optional output stage.
+:class:`EnvironmentEstimator` estimates the surface's stiffness online.
 """
 
 from .adaptive_compliance import MRACompliance, MRACParams, StabilityBeta, StabilityBetaParams
@@ -28,6 +29,7 @@ from .compliance import (
     LagParams,
     damping_control,
 )
+from .estimation import EnvironmentEstimator, EstimatorParams
 from .shaping import CollisionAvoidance
 from .stage import ControlStage
 from .supervisor import Fault, Supervisor, SupervisorParams
@@ -44,6 +46,8 @@ __all__ = [
     "CollisionAvoidance",
     "Compensator",
     "ControlStage",
+    "EnvironmentEstimator",
+    "EstimatorParams",
     "Fault",
     "Impedance",
     "ImpedanceParams",
