@@ -42,8 +42,17 @@ def simulator(request):
     sim.stop()
 
 
+ROBOT = ["robot", "--robot", "franka", "--host", "127.0.0.1"]
+
+
+def started(out):
+    """``compliant robot franka-press`` running in its own process."""
+    command = [*COMPLIANT, *ROBOT, "franka-press", "--out", str(out)]
+    return subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+
+
 def robot(out, *options, scenario="franka-press"):
-    command = [*COMPLIANT, "robot", scenario, "--robot", "franka", "--host", "127.0.0.1"]
+    command = [*COMPLIANT, *ROBOT, scenario]
     return subprocess.run([*command, "--out", str(out), *options], capture_output=True, text=True)
 
 
@@ -82,22 +91,7 @@ def test_a_press_reaches_the_force_recovers_after_the_drop_and_retracts(scenario
 @needs_sim
 def test_a_lost_connection_is_a_fault_and_the_run_is_kept(tmp_path):
     sim = Simulator()
-    client = subprocess.Popen(
-        [
-            *COMPLIANT,
-            "robot",
-            "franka-press",
-            "--robot",
-            "franka",
-            "--host",
-            "127.0.0.1",
-            "--out",
-            str(tmp_path),
-        ],
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-    )
+    client = started(tmp_path)
     time.sleep(4.0)  # pressing by now
     sim.stop(kill=True)
     stopped = time.perf_counter()
@@ -138,22 +132,7 @@ def test_a_dry_run_reads_and_computes_but_moves_nothing(simulator, tmp_path):
 @pytest.mark.robot
 @needs_sim
 def test_a_late_period_is_a_fault(simulator, tmp_path):
-    client = subprocess.Popen(
-        [
-            *COMPLIANT,
-            "robot",
-            "franka-press",
-            "--robot",
-            "franka",
-            "--host",
-            "127.0.0.1",
-            "--out",
-            str(tmp_path),
-        ],
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-    )
+    client = started(tmp_path)
     time.sleep(3.0)
     client.send_signal(signal.SIGSTOP)  # the client misses 300 ms of the robot's periods
     time.sleep(0.3)
