@@ -63,3 +63,23 @@ def same_image():
         assert np.abs(a - b).max() < 0.02, f"{stored} differs from what its command makes"
 
     return check
+
+
+@pytest.fixture(scope="session")
+def rrd_scalars():
+    """``rrd_scalars(path, entity)``: the times (ns) and the scalar column of ``entity`` in
+    an .rrd, read with Rerun's own chunk reader."""
+
+    def read(path, entity):
+        from rerun.chunk import RrdReader
+
+        values, times = [], []
+        for chunk in RrdReader(str(path)).store().stream().to_chunks():
+            batch = chunk.to_record_batch()
+            if batch.schema.metadata.get(b"rerun:entity_path") == entity.encode():
+                data = batch.to_pydict()
+                values += [v[0] for v in data["Scalars:scalars"]]
+                times += [t.value for t in data["time"]]
+        return np.array(times), np.array(values)
+
+    return read

@@ -67,21 +67,7 @@ def test_an_old_run_folder_converts_to_mcap(tmp_path):
     assert "summary" in metadata
 
 
-def rrd_scalars(path, entity):
-    """The scalar column of ``entity`` in an .rrd, read with Rerun's own chunk reader."""
-    from rerun.chunk import RrdReader
-
-    values, times = [], []
-    for chunk in RrdReader(str(path)).store().stream().to_chunks():
-        batch = chunk.to_record_batch()
-        if batch.schema.metadata.get(b"rerun:entity_path") == entity.encode():
-            data = batch.to_pydict()
-            values += [v[0] for v in data["Scalars:scalars"]]
-            times += [t.value for t in data["time"]]
-    return np.array(times), np.array(values)
-
-
-def test_view_save_writes_an_rrd_whose_force_equals_the_csv(tmp_path, monkeypatch):
+def test_view_save_writes_an_rrd_whose_force_equals_the_csv(tmp_path, monkeypatch, rrd_scalars):
     pytest.importorskip("rerun", reason="the optional extra 'view' (rerun-sdk) is not installed")
     monkeypatch.delenv("DISPLAY", raising=False)
     monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)

@@ -144,6 +144,20 @@ def test_a_late_period_is_a_fault(simulator, tmp_path):
     assert data.t.iloc[-1] < 5.0  # the task ended there, holding: not pressed on late
 
 
+@pytest.mark.robot
+@needs_sim
+def test_a_robot_run_streams_to_rerun_while_it_runs(simulator, tmp_path, rrd_scalars):
+    pytest.importorskip("rerun", reason="the optional extra 'view' (rerun-sdk) is not installed")
+    done = robot(tmp_path, "--view", "save")
+    assert done.returncode == 0, done.stdout + done.stderr
+    data, _ = read(tmp_path)
+    times, F = rrd_scalars(tmp_path / "run.rrd", "/force/F")
+    np.testing.assert_array_equal(F, data.F.to_numpy())  # every sample, as recorded
+    np.testing.assert_array_equal(times, np.round(data.t.to_numpy() * 1e9).astype(np.int64))
+    _, phase = rrd_scalars(tmp_path / "run.rrd", "/robot/phase")
+    assert set(phase) == {0.0, 1.0, 2.0, 3.0}
+
+
 def refused(*args):
     done = subprocess.run([*COMPLIANT, *args], capture_output=True, text=True, timeout=60)
     assert done.returncode == 2 and "Traceback" not in done.stderr, done.stderr

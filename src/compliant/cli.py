@@ -193,6 +193,19 @@ def _view(folder: Path, cases: list[Any], key: str | None, *, live: bool) -> Non
             click.echo(f"wrote {path}")
 
 
+def _stream(folder: Path, name: str, *, live: bool) -> Any:
+    """A Rerun stream for a run while it runs: a viewer where a display exists, else
+    ``folder/run.rrd``, said so."""
+    try:
+        from .report.rerun_log import Stream, has_display
+    except ImportError:  # pragma: no cover - the extra is absent
+        raise ValueError("--view needs the optional extra: pip install 'compliant[view]'") from None
+    if live and not has_display():
+        click.echo("no display here: saving run.rrd instead (open it with: rerun run.rrd)")
+        live = False
+    return Stream(save=None if live else folder / "run.rrd", name=name)
+
+
 def _verdict_line(v: dict[str, Any]) -> str:
     """One line for a run's verdict (the criteria are in summary.json)."""
     if not v["sane"]:
@@ -220,6 +233,14 @@ def _verdict_line(v: dict[str, Any]) -> str:
     "--set", "overrides", multiple=True, metavar="KEY=VALUE", help="Override a scenario field."
 )
 @click.option("--mcap", "mcap", is_flag=True, help="Also write run.mcap (Foxglove, PlotJuggler).")
+@click.option(
+    "--view",
+    type=click.Choice(["live", "save"]),
+    default=None,
+    is_flag=False,
+    flag_value="live",
+    help="Stream the run to a Rerun viewer while it runs (live), or to run.rrd (save).",
+)
 @_user_errors
 def robot_command(
     scenario: str,
@@ -230,6 +251,7 @@ def robot_command(
     realtime: str | None,
     overrides: tuple[str, ...],
     mcap: bool,
+    view: str | None,
 ) -> None:
     """Run SCENARIO's force task on a robot; write its files to --out."""
     from .control import ControlStage
@@ -252,8 +274,11 @@ def robot_command(
         ) from None
     robot = Franka(host, realtime=realtime, dry_run=dry_run)
     stage = ControlStage(build_compensator(loaded), loaded.supervisor)
-    result = run_robot(loaded, robot, stage)
     folder = prepare_out(out)
+    stream = None if view is None else _stream(folder, loaded.name, live=view == "live")
+    result = run_robot(loaded, robot, stage, observer=stream)
+    if stream is not None:
+        stream.close(result.meta["faults"])
     write_atomic(folder / "timeseries.csv", result.to_csv)
     summary = result.summary() | {"dry_run": dry_run, "host": host}
     force = result.columns["phase"] == 2

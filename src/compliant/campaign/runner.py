@@ -317,9 +317,9 @@ def run_campaign(
             )
             client = Client(cluster)
         with client:
+            spec = client.scatter(campaign, broadcast=True)  # sent once, not with each chunk
             futures = {
-                client.submit(run_chunk, campaign, runs, pure=False): cid
-                for cid, runs in todo.items()
+                client.submit(run_chunk, spec, runs, pure=False): cid for cid, runs in todo.items()
             }
             for future in as_completed(futures):
                 done(futures[future], future.result())

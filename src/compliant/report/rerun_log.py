@@ -10,6 +10,7 @@ tool tip as a 3-D point track on ``arm/tip`` (inch, as the run is in).
 from __future__ import annotations
 
 import os
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -18,7 +19,7 @@ import numpy as np
 from ..sim import Result
 from .mcap_log import topics_of
 
-__all__ = ["has_display", "log_run"]
+__all__ = ["Stream", "has_display", "log_run"]
 
 
 def has_display() -> bool:
@@ -51,3 +52,55 @@ def log_run(result: Result, *, save: str | Path | None = None, name: str = "comp
         rec.send_columns("arm/tip", indexes=time, columns=rr.Points3D.columns(positions=tip))
     rec.flush()
     return rec
+
+
+class Stream:
+    """A run sent to Rerun while it runs (a robot's task): ``stream(row)`` each period
+    with the row's named values (``t`` in s, the rest by their column names); every
+    ``every`` rows go out together (``send_columns``), so a period costs a list append
+    and the viewer lags by ``every`` periods at most. ``close()`` sends the rest."""
+
+    def __init__(
+        self, *, save: str | Path | None = None, name: str = "compliant", every: int = 100
+    ):
+        import rerun as rr
+
+        self._rr, self.every = rr, every
+        self.rec = rr.RecordingStream(name)
+        if save is not None:
+            self.rec.save(str(save))
+        else:
+            self.rec.spawn()
+        self._rows: list[dict[str, float]] = []
+        self._topics: dict[str, str] | None = None
+
+    def __call__(self, row: dict[str, float]) -> None:
+        self._rows.append(row)
+        if len(self._rows) >= self.every:
+            self._send()
+
+    def _send(self) -> None:
+        rr, rows = self._rr, self._rows
+        if not rows:
+            return
+        if self._topics is None:  # each column's entity, as the MCAP log groups them
+            probe = Result({k: np.zeros(1) for k in rows[0]}, {})
+            self._topics = {
+                column: f"{topic.strip('/')}/{column}"
+                for topic, fields in topics_of(probe).items()
+                for column in fields
+            }
+        time = [rr.TimeColumn("time", duration=[r["t"] for r in rows])]
+        for column, entity in self._topics.items():
+            values = np.array([r[column] for r in rows], dtype=float)
+            self.rec.send_columns(entity, indexes=time, columns=rr.Scalars.columns(scalars=values))
+        self._rows = []
+
+    def close(self, faults: Sequence[dict[str, Any]] = ()) -> None:
+        """Send what is left and the faults; flush."""
+        self._send()
+        rr = self._rr
+        for fault in faults:
+            self.rec.set_time("time", duration=float(fault["t"]))
+            self.rec.log("faults", rr.TextLog(f"{fault['kind']}: {fault['detail']}", level="WARN"))
+        self.rec.flush()

@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any, Protocol
 
@@ -69,8 +70,14 @@ class Robot(Protocol):
     def stop(self) -> None: ...
 
 
-def run_robot(scenario: Any, robot: Robot, stage: ControlStage) -> Result:
-    """Run ``scenario``'s force task on ``robot`` with ``stage`` (its supervised law).
+def run_robot(
+    scenario: Any,
+    robot: Robot,
+    stage: ControlStage,
+    observer: Callable[[dict[str, float]], None] | None = None,
+) -> Result:
+    """Run ``scenario``'s force task on ``robot`` with ``stage`` (its supervised law);
+    ``observer``, if given, is handed each period's row as it is recorded (a live view).
 
     Returns the recorded run: columns ``t`` (s, the robot's clock from the start),
     ``phase`` (0 tare, 1 approach, 2 force, 3 retract), ``x`` and ``x_c`` (m along the
@@ -144,10 +151,12 @@ def run_robot(scenario: Any, robot: Robot, stage: ControlStage) -> Result:
                 x_cmd -= task.retract_speed * dt
                 if x_cmd <= retract_from - task.retract:
                     x_cmd = retract_from - task.retract
-                    _record(rows, logged, stage, t, phase, x, x_cmd, F, F_target, x_f, gap)
+                    _record(
+                        rows, logged, stage, t, phase, x, x_cmd, F, F_target, x_f, gap, observer
+                    )
                     robot.command(_pose(origin, d, x_cmd))
                     break
-            _record(rows, logged, stage, t, phase, x, x_cmd, F, F_target, x_f, gap)
+            _record(rows, logged, stage, t, phase, x, x_cmd, F, F_target, x_f, gap, observer)
             robot.command(_pose(origin, d, x_cmd))
             sample = robot.read()
     except RobotError as exc:
@@ -175,9 +184,15 @@ def _fault(t: float, kind: str, detail: str) -> dict[str, Any]:
     return {"t": round(t, 6), "kind": kind, "detail": detail}
 
 
-def _record(rows, logged, stage, t, phase, x, x_cmd, F, F_target, x_f, gap) -> None:
+def _record(rows, logged, stage, t, phase, x, x_cmd, F, F_target, x_f, gap, observer) -> None:
     rows.append((t, phase, x, x_cmd, F, F_target, x_f, gap, time.perf_counter()))
-    logged.append(tuple(float(v) for v in stage.signals.values()))
+    signals = stage.signals
+    logged.append(tuple(float(v) for v in signals.values()))
+    if observer is not None:
+        row = dict(
+            zip(("t", "phase", "x", "x_c", "F", "F_target", "x_f"), rows[-1][:7], strict=True)
+        )
+        observer({**row, **{k: float(v) for k, v in signals.items() if k not in row}})
 
 
 def _result(rows, logged, stage, faults, ending, contact, bias, late_period) -> Result:
