@@ -116,3 +116,20 @@ def test_arm_params_are_validated():
         ArmParams(posture=(0.0,) * 6)
     with pytest.raises(ValueError, match="not a multiple of physics_dt"):
         Arm(ArmParams(physics_dt=0.0003), DT)
+
+
+def test_the_tools_recorded_pose_agrees_with_its_orientation_error():
+    """The quaternion is the tool's orientation: the angle it makes with the held one (the
+    first sample's, where the error is 0) is the recorded orientation error."""
+    from scipy.spatial.transform import Rotation
+
+    r = run(load("paper-6.1-arm", ["duration=1.0"]))
+    wxyz = np.stack([r[f"q_{c}"] for c in "wxyz"], axis=1)
+    np.testing.assert_allclose(np.linalg.norm(wxyz, axis=1), 1.0, atol=1e-12)
+    assert r["orientation_error"][0] == 0.0
+    rotations = Rotation.from_quat(wxyz[:, [1, 2, 3, 0]])  # scipy: scalar last
+    angle = np.degrees((rotations[0].inv() * rotations).magnitude())
+    # acos((trace R - 1)/2), the recorded error's formula, resolves angles near 0 only to
+    # about sqrt(2 eps) rad (1e-6 degrees): the tolerance is that
+    np.testing.assert_allclose(angle, r["orientation_error"], atol=5e-6)
+    assert r["orientation_error"].max() > 1e-4  # it moved: the check compares something

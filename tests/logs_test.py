@@ -79,3 +79,10 @@ def test_view_save_writes_an_rrd_whose_force_equals_the_csv(tmp_path, monkeypatc
     times, F = rrd_scalars(tmp_path / "run.rrd", "/force/F")
     np.testing.assert_array_equal(F, csv["F"])
     np.testing.assert_array_equal(times, np.round(csv.t * 1e9).astype(np.int64))
+    from rerun.chunk import RrdReader
+
+    entities = {
+        chunk.to_record_batch().schema.metadata.get(b"rerun:entity_path")
+        for chunk in RrdReader(str(tmp_path / "run.rrd")).store().stream().to_chunks()
+    }
+    assert {b"/arm/tip", b"/arm/tool"} <= entities  # the arm's pose, as a moving frame

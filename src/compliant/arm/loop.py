@@ -49,9 +49,11 @@ def simulate_arm(
 
     Inputs and outputs in the paper's units (inch, lbf). Returns a :class:`Result` with the
     columns of :func:`compliant.sim.simulate` plus ``s`` (tangent position), ``s_r``,
-    ``s_error``, ``z``, ``orientation_error`` (degrees) and the joint torques ``tau_1`` ...
-    ``tau_7`` (N m). With a ``probe`` (proximity control) no contact force acts: the probe
-    turns the tip's position into the virtual force, and its record adds columns; an
+    ``s_error``, ``z``, ``orientation_error`` (degrees), the tool's orientation as a unit
+    quaternion ``q_w, q_x, q_y, q_z`` (world frame: with ``s, x, z`` the tool's whole
+    pose) and the joint torques ``tau_1`` ... ``tau_7`` (N m). With a ``probe`` (proximity
+    control) no contact force acts: the probe turns the tip's position into the virtual
+    force, and its record adds columns; an
     object ``attach``-ed to a mocap body is moved by its ``motion`` and read back from it.
     """
     stage = as_stage(controller)
@@ -80,7 +82,7 @@ def simulate_arm(
             ServoAxisParams.from_ab(arm.params.normal_a, arm.params.normal_b, 1.0), FreeSpace(), dt
         )
     y_m, v_m = (x_e if y0 is None else y0), 0.0
-    rows, logged, torques = [], [], []
+    rows, logged, torques, attitude = [], [], [], []
     extras: list[dict[str, Any]] = []
     carrier = _carrier(arm, probe)
     if probe is not None:
@@ -139,6 +141,7 @@ def simulate_arm(
                     )
                     logged.append(signals(stage.state))
                     torques.append(arm.joint_torque)
+                    attitude.append(arm.tool_quaternion())
                 arm.servo(q_d, qd_d)
                 mujoco.mj_step2(m, d)
             if not np.isfinite(d.qacc).all():
@@ -166,6 +169,9 @@ def simulate_arm(
     tau = np.array(torques)
     for i in range(tau.shape[1]):
         columns[f"tau_{i + 1}"] = tau[:, i]
+    quaternion = np.array(attitude).reshape(n, 4)
+    for i, name in enumerate(("q_w", "q_x", "q_y", "q_z")):
+        columns[name] = quaternion[:, i]
     info = {
         **run_info(stage),
         "plant": "arm",

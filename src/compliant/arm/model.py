@@ -142,6 +142,12 @@ class Arm:
         cos = (float(np.sum(R * self.rotation)) - 1.0) / 2.0
         return math.degrees(math.acos(min(1.0, max(-1.0, cos))))
 
+    def tool_quaternion(self) -> np.ndarray:
+        """The tool's orientation in the world frame, a unit quaternion ``(w, x, y, z)``."""
+        q = np.empty(4)
+        mujoco.mju_mat2Quat(q, self.data.site_xmat[self.tip])
+        return q
+
     @property
     def joint_torque(self) -> np.ndarray:
         """Motor torques at the joints (N m), after the drives' lag and saturation."""

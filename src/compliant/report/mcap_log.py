@@ -47,6 +47,7 @@ TOPICS: dict[str, dict[str, str]] = {
         "s_error": "{L}",
         "z": "{L}",
         "orientation_error": "deg",
+        **{f"q_{c}": "1 (tool orientation, unit quaternion, world frame)" for c in "wxyz"},
         **{f"tau_{i}": "N m" for i in range(1, 8)},
     },
     "/proximity": {

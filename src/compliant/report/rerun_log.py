@@ -4,7 +4,8 @@ viewer where a display exists.
 The same groups as the MCAP log (:mod:`compliant.report.mcap_log`), each signal a
 scalar entity (``force/F``, ``motion/x_f``, ``law/k_p``, ...) on the timeline ``time``
 (the run's own time); supervisor faults as text entries on ``faults``; for arm runs the
-tool tip as a 3-D point track on ``arm/tip`` (inch, as the run is in).
+tool tip as a 3-D point track on ``arm/tip`` and the tool's pose (position and
+orientation) as a moving frame on ``arm/tool`` (inch, as the run is in).
 """
 
 from __future__ import annotations
@@ -51,6 +52,13 @@ def log_run(result: Result, *, save: str | Path | None = None, name: str = "comp
     if {"s", "x", "z"} <= set(result.columns):
         tip = np.stack([result["s"], result["x"], result["z"]], axis=1)
         rec.send_columns("arm/tip", indexes=time, columns=rr.Points3D.columns(positions=tip))
+    if {"s", "x", "z", "q_w"} <= set(result.columns):  # the tool's pose: its frame moves
+        wxyz = np.stack([result[f"q_{c}"] for c in "wxyz"], axis=1)
+        rec.send_columns(
+            "arm/tool",
+            indexes=time,
+            columns=rr.Transform3D.columns(translation=tip, quaternion=wxyz[:, [1, 2, 3, 0]]),
+        )
     rec.flush()
     return rec
 
