@@ -43,17 +43,21 @@ def simulator(request):
 
 
 ROBOT = ["robot", "--robot", "franka", "--host", "127.0.0.1"]
+#: The simulator shares two cores with the test run: a gap of 50 ms between two samples
+#: (the scenarios' watchdog, right for hardware) can happen on a busy machine, so the tests
+#: that are not about it allow half a second.
+PATIENT = ("--set", "robot.max_gap=0.5")
 
 
-def started(out):
+def started(out, *options):
     """``compliant robot franka-press`` running in its own process."""
-    command = [*COMPLIANT, *ROBOT, "franka-press", "--out", str(out)]
+    command = [*COMPLIANT, *ROBOT, "franka-press", "--out", str(out), *options]
     return subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
 
 
 def robot(out, *options, scenario="franka-press"):
-    command = [*COMPLIANT, *ROBOT, scenario]
-    return subprocess.run([*command, "--out", str(out), *options], capture_output=True, text=True)
+    command = [*COMPLIANT, *ROBOT, scenario, "--out", str(out), *PATIENT, *options]
+    return subprocess.run(command, capture_output=True, text=True)
 
 
 def read(out):
@@ -91,7 +95,7 @@ def test_a_press_reaches_the_force_recovers_after_the_drop_and_retracts(scenario
 @needs_sim
 def test_a_lost_connection_is_a_fault_and_the_run_is_kept(tmp_path):
     sim = Simulator()
-    client = started(tmp_path)
+    client = started(tmp_path, *PATIENT)
     time.sleep(4.0)  # pressing by now
     sim.stop(kill=True)
     stopped = time.perf_counter()
