@@ -163,50 +163,27 @@ def test_a_robot_run_streams_to_rerun_while_it_runs(simulator, tmp_path, rrd_sca
 
 
 def refused(*args):
-    done = subprocess.run([*COMPLIANT, *args], capture_output=True, text=True, timeout=60)
+    command = [*COMPLIANT, *(str(a) for a in args)]
+    done = subprocess.run(command, capture_output=True, text=True, timeout=60)
     assert done.returncode == 2 and "Traceback" not in done.stderr, done.stderr
     assert len(done.stderr.strip().splitlines()) == 1, done.stderr
     return done.stderr
 
 
 def test_a_robot_scenario_without_limits_is_refused_naming_the_field(tmp_path):
-    message = refused(
-        "robot",
-        "franka-press",
-        "--robot",
-        "franka",
-        "--host",
-        "127.0.0.1",
-        "--out",
-        str(tmp_path),
-        "--set",
-        "supervisor.F_stop=inf",
-    )
+    message = refused(*ROBOT, "franka-press", "--out", tmp_path, "--set", "supervisor.F_stop=inf")
     assert "supervisor.F_stop" in message
 
 
 def test_a_robot_scenario_not_in_si_is_refused(tmp_path):
-    message = refused(
-        "robot",
-        "franka-press",
-        "--robot",
-        "franka",
-        "--host",
-        "127.0.0.1",
-        "--out",
-        str(tmp_path),
-        "--set",
-        "units='in, s, lbf'",
-    )
+    message = refused(*ROBOT, "franka-press", "--out", tmp_path, "--set", "units='in, s, lbf'")
     assert "units" in message and "m, s, N" in message
 
 
 @needs_sim
 def test_an_unreachable_host_is_refused_within_seconds(tmp_path):
     start = time.perf_counter()
-    message = refused(
-        "robot", "franka-press", "--robot", "franka", "--host", "127.0.0.1", "--out", str(tmp_path)
-    )
+    message = refused(*ROBOT, "franka-press", "--out", tmp_path)
     assert time.perf_counter() - start < 15.0
     assert "no robot answers" in message
 

@@ -55,6 +55,24 @@ class _Folder(click.ParamType):
 FOLDER = _Folder()
 
 
+def _logs(view_help: str) -> Callable[[Callable[..., Any]], Callable[..., Any]]:
+    """The options ``--mcap`` and ``--view [live|save]`` (docs/logs.md)."""
+
+    def add(func: Callable[..., Any]) -> Callable[..., Any]:
+        func = click.option(
+            "--view",
+            type=click.Choice(["live", "save"]),
+            default=None,
+            is_flag=False,
+            flag_value="live",
+            help=view_help,
+        )(func)
+        help_mcap = "Also write run.mcap (Foxglove, PlotJuggler)."
+        return click.option("--mcap", "mcap", is_flag=True, help=help_mcap)(func)
+
+    return add
+
+
 @click.group()
 @click.version_option(package_name="compliant")
 def cli() -> None:
@@ -110,15 +128,7 @@ def show_command(name: str) -> None:
     help="Override a scenario field (dotted key), e.g. controller.k_i=0.2.",
 )
 @click.option("--plot/--no-plot", default=True, help="Write figure.png (default: yes).")
-@click.option("--mcap", "mcap", is_flag=True, help="Also write run.mcap (Foxglove, PlotJuggler).")
-@click.option(
-    "--view",
-    type=click.Choice(["live", "save"]),
-    default=None,
-    is_flag=False,
-    flag_value="live",
-    help="Show the run in a Rerun viewer (live), or write run.rrd (save). Extra: view.",
-)
+@_logs("Show the run in a Rerun viewer (live), or write run.rrd (save). Extra: view.")
 @_user_errors
 def run_command(
     scenario: str,
@@ -232,15 +242,7 @@ def _verdict_line(v: dict[str, Any]) -> str:
 @click.option(
     "--set", "overrides", multiple=True, metavar="KEY=VALUE", help="Override a scenario field."
 )
-@click.option("--mcap", "mcap", is_flag=True, help="Also write run.mcap (Foxglove, PlotJuggler).")
-@click.option(
-    "--view",
-    type=click.Choice(["live", "save"]),
-    default=None,
-    is_flag=False,
-    flag_value="live",
-    help="Stream the run to a Rerun viewer while it runs (live), or to run.rrd (save).",
-)
+@_logs("Stream the run to a Rerun viewer while it runs (live), or to run.rrd (save).")
 @_user_errors
 def robot_command(
     scenario: str,
