@@ -162,6 +162,19 @@ def test_a_robot_run_streams_to_rerun_while_it_runs(simulator, tmp_path, rrd_sca
     assert set(phase) == {0.0, 1.0, 2.0, 3.0}
 
 
+@pytest.mark.robot
+@needs_sim
+def test_ctrl_c_ends_the_task_holding_and_keeps_the_run(simulator, tmp_path):
+    client = started(tmp_path, *PATIENT)
+    time.sleep(4.0)  # pressing by now
+    client.send_signal(signal.SIGINT)
+    out, err = client.communicate(timeout=30)
+    assert client.returncode == 1 and "Traceback" not in err, out + err
+    data, summary = read(tmp_path)
+    assert summary["ending"] == "interrupted" and summary["faults"] == []
+    assert (data.phase == 2).any() and data.t.iloc[-1] < 6.0  # stopped where it was
+
+
 def refused(*args):
     command = [*COMPLIANT, *(str(a) for a in args)]
     done = subprocess.run(command, capture_output=True, text=True, timeout=60)
