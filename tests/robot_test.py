@@ -55,6 +55,14 @@ def started(out, *options):
     return subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
 
 
+def pressing(client):
+    """Wait until ``client`` says its force phase began (it prints each phase)."""
+    for line in client.stdout:
+        if line.startswith("pressing"):
+            return
+    pytest.fail("the client ended before pressing")
+
+
 def robot(out, *options, scenario="franka-press"):
     command = [*COMPLIANT, *ROBOT, scenario, "--out", str(out), *PATIENT, *options]
     return subprocess.run(command, capture_output=True, text=True)
@@ -96,7 +104,8 @@ def test_a_press_reaches_the_force_recovers_after_the_drop_and_retracts(scenario
 def test_a_lost_connection_is_a_fault_and_the_run_is_kept(tmp_path):
     sim = Simulator()
     client = started(tmp_path, *PATIENT)
-    time.sleep(4.0)  # pressing by now
+    pressing(client)
+    time.sleep(1.0)
     sim.stop(kill=True)
     stopped = time.perf_counter()
     out, err = client.communicate(timeout=30)
@@ -137,7 +146,8 @@ def test_a_dry_run_reads_and_computes_but_moves_nothing(simulator, tmp_path):
 @needs_sim
 def test_a_late_period_is_a_fault(simulator, tmp_path):
     client = started(tmp_path)
-    time.sleep(3.0)
+    pressing(client)
+    time.sleep(1.0)
     client.send_signal(signal.SIGSTOP)  # the client misses 300 ms of the robot's periods
     time.sleep(0.3)
     client.send_signal(signal.SIGCONT)
@@ -166,7 +176,8 @@ def test_a_robot_run_streams_to_rerun_while_it_runs(simulator, tmp_path, rrd_sca
 @needs_sim
 def test_ctrl_c_ends_the_task_holding_and_keeps_the_run(simulator, tmp_path):
     client = started(tmp_path, *PATIENT)
-    time.sleep(4.0)  # pressing by now
+    pressing(client)
+    time.sleep(1.0)
     client.send_signal(signal.SIGINT)
     out, err = client.communicate(timeout=30)
     assert client.returncode == 1 and "Traceback" not in err, out + err

@@ -278,7 +278,16 @@ def robot_command(
     stage = ControlStage(build_compensator(loaded), loaded.supervisor)
     folder = prepare_out(out)
     stream = None if view is None else _stream(folder, loaded.name, live=view == "live")
-    result = run_robot(loaded, robot, stage, observer=stream)
+    phases = ["taring", "approaching", "pressing", "retracting"]
+
+    def observe(row: dict[str, float]) -> None:
+        if phases and row["phase"] >= 4 - len(phases):  # say each phase as it begins
+            click.echo(f"{phases.pop(0)} at {row['t']:.3f} s", nl=True)
+            sys.stdout.flush()
+        if stream is not None:
+            stream(row)
+
+    result = run_robot(loaded, robot, stage, observer=observe)
     if stream is not None:
         stream.close(result.meta["faults"])
     write_atomic(folder / "timeseries.csv", result.to_csv)

@@ -13,6 +13,7 @@ The two libraries must not share a process (both register libfranka's types).
 from __future__ import annotations
 
 import socket
+import time
 from typing import Any
 
 import numpy as np
@@ -26,12 +27,20 @@ CONNECT_SECONDS = 3.0
 
 
 def require_reachable(host: str, port: int = FRANKA_PORT, timeout: float = CONNECT_SECONDS) -> None:
-    """Refuse, in one line and within ``timeout`` s, a host where nothing listens."""
-    try:
-        with socket.create_connection((host, port), timeout=timeout):
-            return
-    except OSError as exc:
-        raise ValueError(f"--host {host}: no robot answers on port {port} ({exc})") from None
+    """Refuse, in one line and within ``timeout`` s, a host where nothing listens (a
+    refused connection is tried again until then: a robot or simulator starting up)."""
+    deadline = time.monotonic() + timeout
+    while True:
+        left = deadline - time.monotonic()
+        try:
+            with socket.create_connection((host, port), timeout=max(left, 0.1)):
+                return
+        except OSError as exc:
+            if time.monotonic() + 0.2 >= deadline:
+                raise ValueError(
+                    f"--host {host}: no robot answers on port {port} ({exc})"
+                ) from None
+            time.sleep(0.2)
 
 
 class Franka:
