@@ -184,17 +184,26 @@ def run_command(
         sys.exit(1)
 
 
-def _view(folder: Path, cases: list[Any], key: str | None, *, live: bool) -> None:
-    """The runs in Rerun: a viewer where a display exists, else run.rrd, said so."""
+def _viewer(live: bool) -> bool:
+    """Whether a Rerun viewer opens (``live`` asked and a display here); else run.rrd is
+    saved, said so. Refused in one line without the optional extra."""
     try:
         import rerun  # noqa: F401
     except ImportError:  # pragma: no cover - the extra is absent
         raise ValueError("--view needs the optional extra: pip install 'compliant[view]'") from None
-    from .report.rerun_log import has_display, log_run
+    from .report.rerun_log import has_display
 
     if live and not has_display():
         click.echo("no display here: saving run.rrd instead (open it with: rerun run.rrd)")
-        live = False
+        return False
+    return live
+
+
+def _view(folder: Path, cases: list[Any], key: str | None, *, live: bool) -> None:
+    """The runs in Rerun: a viewer where a display exists, else run.rrd, said so."""
+    from .report.rerun_log import log_run
+
+    live = _viewer(live)
     for case in cases:
         suffix = "" if key is None else f"-{key.split('.')[-1]}={case.value:g}"
         path = None if live else folder / f"run{suffix}.rrd"
@@ -206,14 +215,9 @@ def _view(folder: Path, cases: list[Any], key: str | None, *, live: bool) -> Non
 def _stream(folder: Path, name: str, *, live: bool) -> Any:
     """A Rerun stream for a run while it runs: a viewer where a display exists, else
     ``folder/run.rrd``, said so."""
-    try:
-        from .report.rerun_log import Stream, has_display
-    except ImportError:  # pragma: no cover - the extra is absent
-        raise ValueError("--view needs the optional extra: pip install 'compliant[view]'") from None
-    if live and not has_display():
-        click.echo("no display here: saving run.rrd instead (open it with: rerun run.rrd)")
-        live = False
-    return Stream(save=None if live else folder / "run.rrd", name=name)
+    from .report.rerun_log import Stream
+
+    return Stream(save=None if _viewer(live) else folder / "run.rrd", name=name)
 
 
 def _verdict_line(v: dict[str, Any]) -> str:
