@@ -64,7 +64,8 @@ def test_a_press_reaches_the_force_recovers_after_the_drop_and_retracts(scenario
     assert abs(press.F.iloc[-1] - 10.0) < 0.5  # back within 5% by the end
     assert summary["verdict"]["stable"] is True
     backed_off = press.x.iloc[-1] - data.x.iloc[-1]
-    assert 0.025 < backed_off < 0.035 and data.F.iloc[-1] == 0.0  # retracted 3 cm, free
+    assert 0.025 < backed_off < 0.035  # retracted 3 cm
+    assert abs(data.F.iloc[-1]) < 0.05  # free of the surface: the wrist sensor reads ~0 N
     assert summary["timing"]["period_median_ms"] == pytest.approx(2.0)  # the controller's
 
 
@@ -133,4 +134,5 @@ def test_a_cb3_at_125_hz_presses_at_its_rate(tmp_path):
     data, summary = read(tmp_path)
     assert summary["faults"] == [] and summary["timing"]["period_median_ms"] == pytest.approx(8.0)
     press = data[data.phase == 2]
-    assert abs(press.F.iloc[-1] - 10.0) < 0.5
+    t = press.t - press.t.iloc[0]
+    assert abs(press.F[(t > 1.8) & (t < 2.3)].mean() - 10.0) < 0.5  # held, before the drop

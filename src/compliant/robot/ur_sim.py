@@ -18,12 +18,19 @@ message). It serves:
   setWatchdog (35, a stop after ``1/f`` s without an input package), stopScript (255),
   clear (0); any other command is answered done and ignored.
 
-The arm behind it: the tool's motion along the scenario's normal is the project's servo
-axis (1) (``SERVO``: a UR position loop of 20 rad/s, critically damped, 2e5 N/m) driven
-by the servoL target, pushing on the scenario's surface ``environment.x_e`` m beyond the
-tool's start (``F = k_e d + c_e d'``, N/m; ``environment.changes`` count from the first
-contact of a press, as the simulated Franka's); the other axes and the orientation follow
-the target exactly. ``actual_TCP_force`` is the surface's force on the tool (base frame).
+The arm behind it is the project's 7-DOF MuJoCo arm (:class:`compliant.arm.Arm`) and a
+surface of the scenario's stiffness. The base frame of the UR is mapped rigidly onto the
+arm's task frame: the scenario's normal onto the arm's ``+y`` (into the surface), the
+tool's start pose :data:`START_POSE` onto the arm's tip at :data:`TIP_START`. Each
+period the servoL target goes, as on the arm loop, through the normal axis's servo
+dynamics (1) in free space (``ARM``: ``a = 40`` 1/s, ``b = 400`` 1/s^2, 20 rad/s,
+critically damped, a UR's position loop), then IK (orientation held) and the stiff joint
+servo, over MuJoCo steps of 0.5 ms; at every step the surface ``environment.x_e`` m
+beyond the tool's start pushes on the tip (``F = k_e d + c_e d'``, N/m; the
+``environment.changes`` count from the first contact of a press, as the simulated
+Franka's). ``actual_TCP_pose`` and ``actual_TCP_speed`` are the tip's (its orientation's
+drift from the held one included), ``actual_TCP_force`` the wrist F/T sensor's external
+force (the tool's weight removed, its inertia not), base frame.
 """
 
 from __future__ import annotations
@@ -35,13 +42,25 @@ import threading
 from collections.abc import Callable
 from typing import Any
 
+import mujoco
 import numpy as np
+from scipy.spatial.transform import Rotation
 
-from ..models import ServoAxis, ServoAxisParams, Surface, SurfaceParams
+from ..arm import IN, LBF, Arm, ArmParams
+from ..models import FreeSpace, ServoAxis, ServoAxisParams, Surface, SurfaceParams
 from . import rtde
 from .realtime import paced
 
-__all__ = ["CONTROLLERS", "HOST", "SERVO", "START_POSE", "URSim", "serve"]
+__all__ = [
+    "ARM",
+    "CONTROLLERS",
+    "HOST",
+    "START_POSE",
+    "TIP_START",
+    "URSim",
+    "base_to_task",
+    "serve",
+]
 
 HOST = "127.0.0.1"
 #: The controllers it can answer as: version (RTDE's ``v``), PolyScope's, rate (Hz).
@@ -49,14 +68,27 @@ CONTROLLERS = {
     "e-series": ((5, 11, 1, 108318), "URSoftware 5.11.1.108318 (Mar 22 2021)", 500.0),
     "cb3": ((3, 15, 7, 106331), "URSoftware 3.15.7.106331 (Sep 28 2021)", 125.0),
 }
-SERVO = ServoAxisParams.from_ab(a=40.0, b=400.0, K_m=2e5)  # along the normal, SI
+#: The arm's position controller: its normal axis a UR's servo, 20 rad/s critically damped.
+ARM = ArmParams(normal_a=40.0, normal_b=400.0)
 START_POSE = (0.4, 0.1, 0.3, math.pi, 0.0, 0.0)  # m, rad: tool pointing down
+TIP_START = (0.0, -23.0, ARM.z0)  # in: where START_POSE puts the arm's tip, arm frame
 RESTART_SECONDS = 0.5  # s out of contact after which a contact is a new press
 SCRIPT_END = b"# NODE_CONTROL_LOOP_ENDS\nend\n"
 
 READY, DONE = 1, 2  # output_int_register_0
 STOPPED, PLAYING = 1, 2  # runtime_state
 SERVOL, SERVO_STOP, ZERO_FT, WATCHDOG, STOP_SCRIPT = 24, 16, 8, 35, 255
+
+
+def base_to_task(normal: np.ndarray) -> np.ndarray:
+    """The rotation from the UR's base frame to the arm's task frame that takes ``normal``
+    (the unit normal into the surface, base frame) to the arm's ``+y``: rows ``t, n, t x n``
+    with ``t`` the first base axis not along the normal, made orthogonal to it."""
+    n = normal / np.linalg.norm(normal)
+    axis = next(e for e in np.eye(3) if abs(e @ n) < 0.9)
+    t = axis - (axis @ n) * n
+    t /= np.linalg.norm(t)
+    return np.array([t, n, np.cross(t, n)])
 
 
 class URSim:
@@ -66,22 +98,29 @@ class URSim:
         self, scenario: Any, *, controller: str = "e-series", freeze_wrench_after: float = math.inf
     ) -> None:
         env = scenario.surface
-        self.direction = np.asarray(scenario.robot.direction, dtype=float)
         params = SurfaceParams(
             x_e=float(env.x_e), k_en=float(env.k_en), c_e=float(env.c_e), changes=env.changes
         )
-        surface = Surface(params)
+        self.surface = Surface(params)
         self.version, self.polyscope, frequency = CONTROLLERS[controller]
         self.period = 1.0 / frequency
-        self.axis = ServoAxis(SERVO, surface, self.period)
+        self.arm = Arm(ARM, self.period)
+        self.q_d = self.arm.start(np.array(TIP_START))
+        self.qd_d = np.zeros(self.arm.model.nv)
+        self.normal = ServoAxis(
+            ServoAxisParams.from_ab(ARM.normal_a, ARM.normal_b, 1.0), FreeSpace(), self.period
+        )
+        self.y_m, self.v_m = TIP_START[1], 0.0  # the normal servo's output (in, in/s)
+        self.frame = base_to_task(np.asarray(scenario.robot.direction, dtype=float))
         self.freeze_wrench_after = freeze_wrench_after
         self.lock = threading.RLock()
         self.time = 0.0
-        self.x = self.v = 0.0  # along the normal, from the start (m, m/s)
         self.start = np.array(START_POSE)
+        self.start_rotation = Rotation.from_rotvec(self.start[3:])
         self.target = self.start.copy()
-        self.force = np.zeros(6)  # the surface's wrench on the tool, base frame
+        self.force = np.zeros(6)  # the wrist sensor's external wrench on the tool, base frame
         self.offset = np.zeros(6)  # zeroFtSensor's
+        self.F = 0.0  # the surface's force on the tip (N)
         self.contact_time: float | None = None
         self.left = 0.0
         self.runtime_state = STOPPED
@@ -93,31 +132,29 @@ class URSim:
         self.watchdog: float | None = None  # s allowed between input packages
         self.last_input = 0.0
         self.frozen: np.ndarray | None = None
+        self._jacr = np.zeros((3, self.arm.model.nv))
 
     # -- the arm ------------------------------------------------------------------------
 
     def _stiffness(self) -> float:
         t = 0.0 if self.contact_time is None else self.time - self.contact_time
-        return float(self.axis.surface.stiffness(t))
+        return float(self.surface.stiffness(t))
 
     def step(self) -> None:
-        """One controller period: the watchdog, the servo along the normal, the surface."""
+        """One controller period: the watchdog, the arm toward the target, the surface."""
         with self.lock:
             self.time += self.period
             if self.watchdog is not None and self.time - self.last_input > self.watchdog:
                 self._end_program()  # the controller stops the program, the arm holds
-            x_c = float(self.direction @ (self.target[:3] - self.start[:3]))
-            k_e = self._stiffness()
-            self.x, self.v = self.axis.advance(self.x, self.v, x_c, k_e)
-            F = float(self.axis.surface.force(self.x, self.v, k_e))
-            if F > 0.0:
+            self._move(self._stiffness())
+            if self.F > 0.0:
                 if self.contact_time is None:
                     self.contact_time = self.time  # a press begins: the schedule's origin
                 self.left = self.time
             elif self.contact_time is not None and self.time - self.left > RESTART_SECONDS:
                 self.contact_time = None
             wrench = np.zeros(6)
-            wrench[:3] = -F * self.direction
+            wrench[:3] = self.frame.T @ (self.arm.measured_force() * LBF)
             t = self.contact_time
             if t is not None and self.time - t >= self.freeze_wrench_after:
                 if self.frozen is None:
@@ -125,12 +162,38 @@ class URSim:
                 wrench = self.frozen
             self.force = wrench
 
+    def _move(self, k_e: float) -> None:
+        """The target through the normal servo (1), IK and the joint servo, one period of
+        MuJoCo steps with the surface's force on the tip (as the arm loop's)."""
+        arm, m, d = self.arm, self.arm.model, self.arm.data
+        goal = np.array(TIP_START) + self.frame @ (self.target[:3] - self.start[:3]) / IN
+        self.y_m, self.v_m = self.normal.advance(self.y_m, self.v_m, float(goal[1]), 0.0)
+        goal[1] = self.y_m
+        q_new = arm.reference(goal, self.q_d, self.period)
+        self.qd_d = (q_new - self.q_d) / self.period
+        self.q_d = q_new
+        for _ in range(arm.substeps):
+            mujoco.mj_step1(m, d)
+            pos, vel = arm.tip_state()
+            self.F = float(self.surface.force((pos[1] - TIP_START[1]) * IN, vel[1] * IN, k_e))
+            arm.apply_tip_force((0.0, -self.F / LBF, 0.0))
+            arm.servo(self.q_d, self.qd_d)
+            mujoco.mj_step2(m, d)
+
     def pose(self) -> list[float]:
-        """The actual TCP pose: the target, but along the normal where the servo has it."""
-        p = self.target.copy()
-        along = float(self.direction @ (p[:3] - self.start[:3]))
-        p[:3] += (self.x - along) * self.direction
-        return p.tolist()
+        """The actual TCP pose: the tip's position and orientation, in the base frame."""
+        d, tip = self.arm.data, self.arm.tip
+        position = self.start[:3] + self.frame.T @ (d.site_xpos[tip] / IN - TIP_START) * IN
+        drift = self.frame.T @ d.site_xmat[tip].reshape(3, 3) @ self.arm.rotation.T @ self.frame
+        rotation = Rotation.from_matrix(drift) * self.start_rotation
+        return [*position.tolist(), *rotation.as_rotvec().tolist()]
+
+    def speed(self) -> list[float]:
+        """The actual TCP speed: the tip's linear (m/s) and angular (rad/s) velocity."""
+        arm, d = self.arm, self.arm.data
+        _, vel = arm.tip_state()
+        mujoco.mj_jacSite(arm.model, d, None, self._jacr, arm.tip)
+        return [*(self.frame.T @ vel * IN).tolist(), *(self.frame.T @ self._jacr @ d.qvel).tolist()]
 
     def _end_program(self) -> None:
         self.runtime_state = STOPPED
@@ -192,7 +255,7 @@ class URSim:
         if name == "target_TCP_pose":
             return self.target.tolist()
         if name == "actual_TCP_speed":
-            return [*(self.v * self.direction).tolist(), 0.0, 0.0, 0.0]
+            return self.speed()
         if name == "actual_TCP_force":
             return (self.force - self.offset).tolist()
         if name == "runtime_state":
