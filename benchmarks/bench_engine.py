@@ -133,7 +133,7 @@ def main() -> None:
     print("|---|---|---|")
     for label, cost in rows:
         print(f"| {label} | {cost * 1e9:.1f} | {cost / reference:.2f} |")
-    sizes = [(10_000, 5_000), (100_000, 20_000)] + ([(1_000_000, 50_000)] if args.million else [])
+    sizes = [(10_000, 5_000), (100_000, 10_000)] + ([(1_000_000, 50_000)] if args.million else [])
     print("\n| campaign, runs of 5 s, --workers 2 | wall s | ns per loop-sample | ratio to bare |")
     print("|---|---|---|---|")
     for runs, chunk in sizes:

@@ -150,3 +150,30 @@ def test_it_refuses_a_supervised_stage():
     loops.stage = ControlStage(loops.stage.law, scenario.supervisor)
     with pytest.raises(TypeError, match="unsupervised"):
         run_loops(loops)
+
+
+def test_many_loops_run_in_equal_batches_as_one(monkeypatch):
+    """More loops than a batch: equal batches of a multiple of ALIGN, the last padded;
+    every run's metrics and final state as when all run in one batch."""
+    from compliant.scenarios import with_arrays
+    from compliant.sim import compiled
+
+    scenario = with_values(load("paper-6.1"), {"duration": 0.3})
+    k_e = np.geomspace(10.0, 150.0, 300)
+    chunk = with_arrays(scenario, {"environment.k_en": k_e})
+    whole = run_loops(loops_of(chunk, len(k_e)))
+    monkeypatch.setattr(compiled, "BATCH", 128)
+    monkeypatch.setattr(compiled, "ALIGN", 16)
+    sizes = []
+    original = compiled._run
+    monkeypatch.setattr(
+        compiled, "_run", lambda loops, rec: sizes.append(len(loops.x0)) or original(loops, rec)
+    )
+    batched = run_loops(loops_of(chunk, len(k_e)))
+    assert sizes == [112, 112, 112]  # three batches of 100 runs, rounded up to 16
+    for name, value in whole.items():
+        if name == "final":
+            for gain, v in value.items():
+                np.testing.assert_array_equal(batched["final"][gain], v)
+        elif name != "rk4_periods":
+            np.testing.assert_array_equal(batched[name], value, err_msg=name)

@@ -47,6 +47,8 @@ __all__ = ["BYTES_PER_LOOP", "Loops", "run_loops", "stack_params"]
 GATHER = 64
 #: Loops stepped together (more run batch after batch): small enough for the cache.
 BATCH = 4096
+#: A batch's size is a multiple of this (so that similar chunks share a compiled loop).
+ALIGN = 64
 #: Memory per loop of a chunk (its parameters, schedule and metrics; the carried state
 #: of a batch of ``BATCH``): a generous bound, 700 B measured on a 100,000-loop chunk.
 BYTES_PER_LOOP = 4096
@@ -297,16 +299,19 @@ def run_loops(loops: Loops, record: tuple[str, ...] = ()) -> dict[str, Any]:
     ``F``, ``F_meas``, ``x_c``, ``x_f`` or a law's signal), its trace ``(samples, n)``:
     for tests; a campaign records nothing.
 
-    More than ``BATCH`` loops run ``BATCH`` at a time (the last batch padded with copies
-    of the last loop), so that one compiled loop serves every chunk and a batch's state
-    stays in the cache.
+    More than ``BATCH`` loops run in batches of equal size, at most ``BATCH`` and a
+    multiple of ``ALIGN`` (the last batch padded with copies of the last loop: fewer than
+    ``ALIGN`` per batch), so that one compiled loop serves every chunk of a campaign and a
+    batch's state stays in the cache.
     """
     n = len(loops.x0)
     if n <= BATCH:
         return _run(loops, record)
+    batches = -(-n // BATCH)
+    size = -(-n // (batches * ALIGN)) * ALIGN
     parts = [
-        _run(loops.subset(np.minimum(np.arange(lo, lo + BATCH), n - 1)), record)
-        for lo in range(0, n, BATCH)
+        _run(loops.subset(np.minimum(np.arange(lo, lo + size), n - 1)), record)
+        for lo in range(0, n, size)
     ]
     out: dict[str, Any] = {"rk4_periods": sum(p["rk4_periods"] for p in parts)}
     out["final"] = {
