@@ -200,6 +200,11 @@ def test_a_robot_scenario_without_limits_is_refused_naming_the_field(tmp_path):
     assert "supervisor.F_stop" in message
 
 
+def test_a_surface_the_simulators_do_not_model_is_refused(tmp_path):
+    message = refused(*ROBOT, "ur-press", "--out", tmp_path, "--set", "environment.absent=[[1, 2]]")
+    assert "environment.absent" in message and "x_e, k_en, c_e, changes" in message
+
+
 def test_a_robot_scenario_not_in_si_is_refused(tmp_path):
     message = refused(*ROBOT, "franka-press", "--out", tmp_path, "--set", "units='in, s, lbf'")
     assert "units" in message and "m, s, N" in message

@@ -28,9 +28,10 @@ critically damped, a UR's position loop), then IK (orientation held) and the sti
 servo, over MuJoCo steps of 0.5 ms; at every step the surface ``environment.x_e`` m
 beyond the tool's start pushes on the tip (``F = k_e d + c_e d'``, N/m; the
 ``environment.changes`` count from the first contact of a press, as the simulated
-Franka's). ``actual_TCP_pose`` and ``actual_TCP_speed`` are the tip's (its orientation's
-drift from the held one included), ``actual_TCP_force`` the wrist F/T sensor's external
-force (the tool's weight removed, its inertia not), base frame.
+Franka's). ``actual_TCP_pose`` and ``actual_TCP_speed`` are the tip's after the period's
+last MuJoCo step (its orientation's drift from the held one included),
+``actual_TCP_force`` the wrist F/T sensor's external force at that step (the tool's
+weight removed, its inertia not), base frame.
 """
 
 from __future__ import annotations
@@ -133,6 +134,7 @@ class URSim:
         self.last_input = 0.0
         self.frozen: np.ndarray | None = None
         self._jacr = np.zeros((3, self.arm.model.nv))
+        self._observe()
 
     # -- the arm ------------------------------------------------------------------------
 
@@ -147,6 +149,7 @@ class URSim:
             if self.watchdog is not None and self.time - self.last_input > self.watchdog:
                 self._end_program()  # the controller stops the program, the arm holds
             self._move(self._stiffness())
+            self._observe()
             if self.F > 0.0:
                 if self.contact_time is None:
                     self.contact_time = self.time  # a press begins: the schedule's origin
@@ -180,20 +183,29 @@ class URSim:
             arm.servo(self.q_d, self.qd_d)
             mujoco.mj_step2(m, d)
 
-    def pose(self) -> list[float]:
-        """The actual TCP pose: the tip's position and orientation, in the base frame."""
-        d, tip = self.arm.data, self.arm.tip
+    def _observe(self) -> None:
+        """The TCP's pose and speed now, base frame (the kinematics brought up to the state
+        the last MuJoCo step reached): what the outputs report until the next period."""
+        arm, m, d, tip = self.arm, self.arm.model, self.arm.data, self.arm.tip
+        mujoco.mj_kinematics(m, d)
+        mujoco.mj_comPos(m, d)
         position = self.start[:3] + self.frame.T @ (d.site_xpos[tip] / IN - TIP_START) * IN
-        drift = self.frame.T @ d.site_xmat[tip].reshape(3, 3) @ self.arm.rotation.T @ self.frame
+        drift = self.frame.T @ d.site_xmat[tip].reshape(3, 3) @ arm.rotation.T @ self.frame
         rotation = Rotation.from_matrix(drift) * self.start_rotation
-        return [*position.tolist(), *rotation.as_rotvec().tolist()]
+        self._pose = [*position.tolist(), *rotation.as_rotvec().tolist()]
+        _, vel = arm.tip_state()
+        mujoco.mj_jacSite(m, d, None, self._jacr, tip)
+        angular = self.frame.T @ self._jacr @ d.qvel
+        self._speed = [*(self.frame.T @ vel * IN).tolist(), *angular.tolist()]
+
+    def pose(self) -> list[float]:
+        """The actual TCP pose: the tip's position (m) and orientation (a rotation vector,
+        rad), in the base frame."""
+        return list(self._pose)
 
     def speed(self) -> list[float]:
         """The actual TCP speed: the tip's linear (m/s) and angular (rad/s) velocity."""
-        arm, d = self.arm, self.arm.data
-        _, vel = arm.tip_state()
-        mujoco.mj_jacSite(arm.model, d, None, self._jacr, arm.tip)
-        return [*(self.frame.T @ vel * IN).tolist(), *(self.frame.T @ self._jacr @ d.qvel).tolist()]
+        return list(self._speed)
 
     def _end_program(self) -> None:
         self.runtime_state = STOPPED

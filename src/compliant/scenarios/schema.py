@@ -328,6 +328,10 @@ def validate(data: dict[str, Any], where: str) -> Scenario:
     )
 
 
+#: What the robot simulators model of a scenario's ``[environment]``.
+ROBOT_SURFACE = ("x_e", "k_en", "c_e", "changes")
+
+
 def _robot(data: dict[str, Any], units: str, supervisor: Any, mode: str) -> RobotParams:
     """A robot scenario's ``[robot]``: in SI, supervised with finite limits, admittance."""
     if not units.startswith("m, s"):
@@ -345,6 +349,12 @@ def _robot(data: dict[str, Any], units: str, supervisor: Any, mode: str) -> Robo
             )
     if "sweep" in data or "proximity" in data or "faults" in data:
         raise ScenarioError("robot: a robot scenario takes no [sweep], [proximity] or [faults]")
+    unmodelled = sorted(set(data.get("environment", {})) - set(ROBOT_SURFACE))
+    if unmodelled:
+        raise ScenarioError(
+            f"environment.{unmodelled[0]}: a robot scenario's surface (the simulators') takes "
+            f"only {', '.join(ROBOT_SURFACE)}"
+        )
     return build_dataclass(RobotParams, data["robot"], "robot")
 
 

@@ -301,8 +301,9 @@ def run_loops(loops: Loops, record: tuple[str, ...] = ()) -> dict[str, Any]:
 
     More than ``BATCH`` loops run in batches of equal size, at most ``BATCH`` and a
     multiple of ``ALIGN`` (the last batch padded with copies of the last loop: fewer than
-    ``ALIGN`` per batch), so that one compiled loop serves every chunk of a campaign and a
-    batch's state stays in the cache.
+    ``ALIGN`` per batch), so that chunks of one size share a compiled loop (a chunk of
+    another size, a campaign's last, compiles its own) and a batch's state stays in the
+    cache.
     """
     n = len(loops.x0)
     if n <= BATCH:
