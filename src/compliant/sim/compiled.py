@@ -427,9 +427,6 @@ def _compile(
             target = model.d0 * (x_r - x_e) + z
         x1, v1, changed = axis.propagate(x, v, x_c, k_e, table)
         x1, v1 = rk4(x, v, x_c, k_e, x1, v1, changed)
-        # F and the target computed once: without the barrier XLA fuses their whole
-        # computation into each of the metrics' updates (half the period's cost)
-        F_once, target_once = lax.optimization_barrier((F, target))
         out = {
             **bound.take(),
             "x": x1,
@@ -437,7 +434,7 @@ def _compile(
             "k_e": k_e,
             "table": table,
             "z": z,
-            "metrics": streaming.update(carry["metrics"], i, F_once, target_once),
+            "metrics": streaming.update(carry["metrics"], i, F, target),
             "rk4": carry["rk4"] + jnp.sum(changed),
         }
         traces = {"x": x, "v": v, "F": F, "F_meas": F_meas, "x_c": x_c, "x_f": stage.x_f}
