@@ -98,6 +98,15 @@ def test_every_compensator_equals_the_scalar_loop_on_random_loops(name):
     assert_same_runs([random_case(name, rng) for _ in range(4)], TOLERANCE.get(name, 1e-9))
 
 
+@pytest.mark.parametrize("name", ["paper-6.1", "paper-6.2"])
+def test_a_surface_that_never_changes_equals_the_scalar_loop(name):
+    """No change, jump or strip: the compiled loop keeps the first period's stiffness and
+    regime maps (they are not recomputed); the runs are still the scalar loop's."""
+    base = with_values(load(name), {"duration": 2.0, "environment.changes": []})
+    cases = [with_values(base, {"environment.k_en": k}) for k in (5.0, 40.0, 140.0)]
+    assert_same_runs(cases)
+
+
 def traces(rng):
     """Force traces that exercise every branch of the metrics."""
     t = np.arange(2001) * 1e-3

@@ -12,9 +12,10 @@ module adds is only what a compiled loop needs around them:
   next as arrays, and bound to the objects while they are traced;
 - the schedules (stiffness, reference, setpoint) are evaluated each period
   (:class:`compliant.sim.schedule.Schedule`), not stored;
-- the axis's regime maps are recomputed only in a period where some stiffness changed,
-  and the few loops whose contact regime changes inside a period are integrated by the
-  axis's own RK4 sub-steps, gathered ``GATHER`` at a time;
+- the axis's regime maps are recomputed only in a period where some stiffness changed
+  (never, for a surface whose stiffness does not vary: :func:`_steady`), and the few
+  loops whose contact regime changes inside a period are integrated by the axis's own
+  RK4 sub-steps, gathered ``GATHER`` at a time;
 - the metrics are kept as the loops run (:class:`compliant.sim.metrics.Streaming`), so
   memory grows with the loops, not with loops x samples: about ``BYTES_PER_LOOP`` per loop
   (plus, for a noisy sensor, ``8 block`` bytes per loop for its noise drawn ahead).
@@ -27,6 +28,7 @@ engine against the scalar loop to 1e-9 on every built-in one-axis scenario it ta
 from __future__ import annotations
 
 import copy
+import math
 from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
 from dataclasses import dataclass, fields, is_dataclass, replace
@@ -231,8 +233,9 @@ def _target_response(samples: int) -> Any:
 class _Parameters:
     """Every number of the models that a compiled loop reads (parameters, derived
     constants, schedules), found by walking the models, so that one compiled loop serves
-    every chunk of the same structure: the numbers are its arguments, and what is not a
-    number (a flag, a form, an integer delay) is part of its cache key."""
+    every chunk of the same structure: the finite numbers are its arguments, and what is
+    not one (a flag, a form, an integer delay, a limit switched off by ``inf``) is part of
+    its cache key."""
 
     def __init__(self, loops: Loops) -> None:
         law, axis, sensor = loops.stage.law, loops.axis, loops.sensor
@@ -255,7 +258,7 @@ class _Parameters:
             for name in names:
                 value = getattr(owner, name)
                 if isinstance(value, np.ndarray) or (
-                    isinstance(value, float) and not isinstance(value, bool)
+                    isinstance(value, float) and math.isfinite(value)
                 ):
                     self.slots.append((owner, name))
                     self.values.append(value)
@@ -282,6 +285,15 @@ def _attributes(slots: list[tuple[Any, str]], values: list[Any] | None = None) -
     finally:
         for (owner, name), value in zip(slots, saved, strict=True):
             object.__setattr__(owner, name, value)
+
+
+def _steady(surface: Any) -> bool:
+    """Whether a surface's stiffness is the same at every time and place (no changes,
+    strips or absences, no jump; known when the loop is traced): then the first period's
+    stiffness and regime maps serve every later one."""
+    jump = surface.jump_time
+    no_jump = isinstance(jump, float) and math.isinf(jump)
+    return no_jump and not (surface.changes or surface.strips or surface.absent)
 
 
 def _field_names(obj: Any) -> tuple[str, ...]:
@@ -384,6 +396,7 @@ def _compile(
     surface, dt, n = axis.surface, stage.dt, len(loops.x0)
     bound = _Bound(loops, n)
     target_kind = loops.target if isinstance(loops.target, str) else "model"
+    steady = _steady(surface.params)
 
     def rk4(x: Any, v: Any, x_c: Any, k_e: Any, x1: Any, v1: Any, changed: Any) -> Any:
         """Replace ``(x1, v1)`` of the ``changed`` loops by the axis's RK4 sub-steps."""
@@ -405,13 +418,16 @@ def _compile(
         x, v = carry["x"], carry["v"]
         x_e = surface.params.x_e + 0.0 * x  # the nominal surface, as the loop knows it
         x_r, s, F_r = loops.schedule.at(t)
-        k_e = surface.stiffness(t, s) + 0.0 * x
-        if started:
+        if started and steady:  # the stiffness of the first period, and its regimes
+            k_e, table = carry["k_e"], carry["table"]
+        elif started:
+            k_e = surface.stiffness(t, s) + 0.0 * x
             surface.change(x, carry["k_e"], k_e)
             table = lax.cond(
                 jnp.any(k_e != carry["k_e"]), axis.regimes, lambda _: carry["table"], k_e
             )
         else:
+            k_e = surface.stiffness(t, s) + 0.0 * x
             table = axis.regimes(k_e)
         F = surface.force(x, v, k_e)
         F_meas = sensor.measure(F, noise)
