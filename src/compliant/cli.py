@@ -487,7 +487,7 @@ def reproduce_command(out: Path) -> None:
     from rich.console import Console
     from rich.table import Table
 
-    from .report import reproduce
+    from .report.reproduce import reproduce
 
     report = reproduce(out)
     table = Table("§", "claim", "paper", "this model", "holds", title="Section 6, claim by claim")
