@@ -73,6 +73,18 @@ def test_the_tool_goes_where_servoL_sends_it(normal):
     assert np.abs(v[1:-1] - rate).max() < 0.01 * peak
 
 
+@pytest.mark.parametrize("normal", ["-z", "+y", "+x", "+z"])
+def test_the_tool_starts_pointing_along_the_normal(normal):
+    """The reported start pose has the tool's z axis along the normal (pointing down, a
+    half turn about x, for "-z"), and the arm reports it unchanged before it moves."""
+    sim = emulator(**{"robot.normal": normal})
+    pose = Rotation.from_rotvec(sim.pose()[3:])
+    assert pose.apply([0.0, 0.0, 1.0]) == pytest.approx(NORMALS[normal], abs=1e-9)
+    if normal == "-z":
+        down = Rotation.from_rotvec([math.pi, 0.0, 0.0])
+        assert (pose * down.inv()).magnitude() < 1e-9
+
+
 @pytest.mark.parametrize("normal", ["-z", "+y"])
 def test_a_turn_of_the_tool_about_its_axis_is_reported_about_the_normal(normal):
     """The arm's last joint turns the tool about its own axis, the surface normal: the

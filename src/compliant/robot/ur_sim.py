@@ -21,7 +21,8 @@ message). It serves:
 The arm behind it is the project's 7-DOF MuJoCo arm (:class:`compliant.arm.Arm`) and a
 surface of the scenario's stiffness. The base frame of the UR is mapped rigidly onto the
 arm's task frame: the scenario's normal onto the arm's ``+y`` (into the surface), the
-tool's start pose :data:`START_POSE` onto the arm's tip at :data:`TIP_START`. Each
+tool's start pose (:data:`START_POSITION`, the tool along the normal) onto the arm's tip
+at :data:`TIP_START`. Each
 period the servoL target goes, as on the arm loop, through the normal axis's servo
 dynamics (1) in free space (``ARM``: ``a = 40`` 1/s, ``b = 400`` 1/s^2, 20 rad/s,
 critically damped, a UR's position loop), then IK (orientation held) and the stiff joint
@@ -56,11 +57,12 @@ __all__ = [
     "ARM",
     "CONTROLLERS",
     "HOST",
-    "START_POSE",
+    "START_POSITION",
     "TIP_START",
     "URSim",
     "base_to_task",
     "serve",
+    "start_rotation",
 ]
 
 HOST = "127.0.0.1"
@@ -71,14 +73,24 @@ CONTROLLERS = {
 }
 #: The arm's position controller: its normal axis a UR's servo, 20 rad/s critically damped.
 ARM = ArmParams(normal_a=40.0, normal_b=400.0)
-START_POSE = (0.4, 0.1, 0.3, math.pi, 0.0, 0.0)  # m, rad: tool pointing down
-TIP_START = (0.0, -23.0, ARM.z0)  # in: where START_POSE puts the arm's tip, arm frame
+#: The tool's start position (m, base frame); the tool points along the normal (down, a
+#: half turn about x, for "-z"): :func:`start_rotation`.
+START_POSITION = (0.4, 0.1, 0.3)
+TIP_START = (0.0, -23.0, ARM.z0)  # in: where the start pose puts the arm's tip, arm frame
 RESTART_SECONDS = 0.5  # s out of contact after which a contact is a new press
 SCRIPT_END = b"# NODE_CONTROL_LOOP_ENDS\nend\n"
 
 READY, DONE = 1, 2  # output_int_register_0
 STOPPED, PLAYING = 1, 2  # runtime_state
 SERVOL, SERVO_STOP, ZERO_FT, WATCHDOG, STOP_SCRIPT = 24, 16, 8, 35, 255
+
+
+def start_rotation(normal: np.ndarray) -> Rotation:
+    """The tool's start orientation: its z axis along ``normal`` (base frame), the
+    smallest turn from the tool pointing down (a half turn about x)."""
+    down = Rotation.from_rotvec([math.pi, 0.0, 0.0])
+    turn = Rotation.align_vectors([normal], [[0.0, 0.0, -1.0]])[0]
+    return turn * down
 
 
 def base_to_task(normal: np.ndarray) -> np.ndarray:
@@ -116,8 +128,8 @@ class URSim:
         self.freeze_wrench_after = freeze_wrench_after
         self.lock = threading.RLock()
         self.time = 0.0
-        self.start = np.array(START_POSE)
-        self.start_rotation = Rotation.from_rotvec(self.start[3:])
+        self.start_rotation = start_rotation(self.frame[1])
+        self.start = np.array([*START_POSITION, *self.start_rotation.as_rotvec()])
         self.target = self.start.copy()
         self.force = np.zeros(6)  # the wrist sensor's external wrench on the tool, base frame
         self.offset = np.zeros(6)  # zeroFtSensor's
