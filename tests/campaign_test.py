@@ -2,6 +2,9 @@
 
 import json
 import math
+import os
+import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -132,6 +135,36 @@ def test_a_local_dask_cluster_gives_the_same_results(small, tmp_path):
     pd.testing.assert_frame_equal(
         run_campaign(small, tmp_path / "dask", workers=2), run_campaign(small, tmp_path / "local")
     )
+
+
+PINNED = """
+import json, os, sys, threading
+from types import SimpleNamespace
+from compliant.campaign.cores import OneCore, cores
+
+allowed = cores()
+threading.Thread(target=threading.Event().wait, args=(30,), daemon=True).start()  # one it had
+OneCore(allowed).setup(SimpleNamespace(name=int(sys.argv[1])))
+later = []
+thread = threading.Thread(target=lambda: later.append(sorted(os.sched_getaffinity(0))))
+thread.start()
+thread.join()
+threads = {tuple(sorted(os.sched_getaffinity(int(t)))) for t in os.listdir("/proc/self/task")}
+print(json.dumps([allowed, sorted(threads), later]))
+"""
+
+
+@pytest.mark.skipif(not hasattr(os, "sched_setaffinity"), reason="no CPU affinity here")
+@pytest.mark.parametrize("name", [0, 1, 3])
+def test_a_local_worker_is_kept_on_one_core_with_every_thread(name):
+    """Worker ``i`` of a local cluster: all its threads, those it had and those it starts,
+    on the ``i``-th core it may use (modulo their number)."""
+    command = [sys.executable, "-c", PINNED, str(name)]
+    out = subprocess.run(command, capture_output=True, text=True, check=True).stdout
+    allowed, threads, later = json.loads(out)
+    core = allowed[name % len(allowed)]
+    assert threads == [[core]]
+    assert later == [[core]]
 
 
 def test_bad_campaigns_name_what_is_wrong(tmp_path):

@@ -310,14 +310,18 @@ def run_campaign(
     if todo and (workers or client):
         from dask.distributed import Client, LocalCluster, as_completed
 
+        from .cores import OneCore, cores
+
         cluster = None
         if client is None:
             cluster = LocalCluster(
                 n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=":0"
             )
             client = Client(cluster)
+            client.register_plugin(OneCore(cores()))  # one core each (campaign.cores)
         with client:
-            spec = client.scatter(campaign, broadcast=True)  # sent once, not with each chunk
+            # sent once, not with each chunk; not hashed (Dask's hash of 1e6 points: 14 s)
+            spec = client.scatter(campaign, broadcast=True, hash=False)
             futures = {
                 client.submit(run_chunk, spec, runs, pure=False): cid for cid, runs in todo.items()
             }
