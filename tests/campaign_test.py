@@ -92,7 +92,7 @@ def test_resuming_skips_finished_chunks(small, tmp_path, monkeypatch):
     monkeypatch.setattr(runner, "run_chunk", lambda c, runs: calls.append(runs) or real(c, runs))
     (tmp_path / "chunks" / "01-00000.parquet").unlink()
     run_campaign(small, tmp_path)
-    assert [r[0]["run"] for r in calls] == [4]  # only the removed chunk (MRAC, runs 4-6)
+    assert [r["run"].iloc[0] for r in calls] == [4]  # only the removed chunk (MRAC, runs 4-6)
 
 
 @pytest.mark.parametrize(
@@ -216,7 +216,7 @@ def test_a_period_axis_makes_chunks_of_one_period_each(tmp_path):
         SMALL.replace("chunk_size = 3", "chunk_size = 10") + "[axes.dt]\nvalues = [0.001, 0.002]\n"
     )
     campaign = load_campaign(str(path))
-    assert all(len({r["dt"] for r in chunk}) == 1 for chunk in chunks_of(campaign).values())
+    assert all(chunk["dt"].nunique() == 1 for chunk in chunks_of(campaign).values())
     results = run_campaign(campaign, tmp_path / "out")
     assert len(results) == 16 and set(results["dt"]) == {0.001, 0.002}
 
@@ -338,7 +338,7 @@ scenario = "proximity-follow"
     )
     spec = load_campaign(str(path))
     chunks = chunks_of(spec)
-    arm = [runs for runs in chunks.values() if runs[0]["controller"] == "arm"]
+    arm = [runs for runs in chunks.values() if runs["controller"].iloc[0] == "arm"]
     assert [len(runs) for runs in arm] == [1, 1]  # one arm run a task
     results = run_campaign(spec, tmp_path / "out")
     assert len(results) == 6

@@ -116,11 +116,11 @@ def test_uniformity_5_decades_on_a_sample_of_its_grid():
     under 10%, steady error under 1%; after a jump, back within 2% within twice the
     no-jump settling time."""
     spec = load_campaign("uniformity-5-decades")
-    grid = sorted({r["environment.k_en"] for r in spec.runs()})
-    chosen = {grid[i] for i in (0, 20, 40, 60, 80, 99)}
-    runs = [
-        r for r in spec.runs() if r["controller"] == "uniform" and r["environment.k_en"] in chosen
-    ]
+    all_runs = spec.runs()
+    grid = sorted(set(all_runs["environment.k_en"]))
+    chosen = [grid[i] for i in (0, 20, 40, 60, 80, 99)]
+    mine = (all_runs["controller"] == "uniform") & all_runs["environment.k_en"].isin(chosen)
+    runs = all_runs[mine]
     frame = run_chunk(spec, runs)
     assert len(frame) == 18 and frame["stable"].all()
     plain = frame[frame["environment.jump_ratio"] == 1.0]

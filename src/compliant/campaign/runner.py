@@ -42,37 +42,43 @@ from .spec import Campaign
 __all__ = ["chunks_of", "run_campaign", "run_chunk"]
 
 
-def chunks_of(campaign: Campaign) -> dict[str, list[dict[str, Any]]]:
-    """The campaign's runs cut into chunks, by a stable id ``<controller>-<chunk>``.
+def chunks_of(campaign: Campaign) -> dict[str, pd.DataFrame]:
+    """The campaign's runs (:meth:`Campaign.runs`, rows) cut into chunks, by a stable id
+    ``<controller>-<chunk>``.
 
     A chunk holds runs of one controller that share the control period (a ``dt`` axis
     makes several groups), since the compiled engine steps its loops together; an arm
     scenario's chunks hold one run each.
     """
-    out: dict[str, list[dict[str, Any]]] = {}
+    out: dict[str, pd.DataFrame] = {}
     runs = campaign.runs()
+    shared = _shared(campaign, runs)
     for ci, c in enumerate(campaign.controllers):
-        groups: dict[Any, list[dict[str, Any]]] = {}
-        for r in runs:
-            if r["controller"] == c.name:
-                groups.setdefault(_group(campaign, r), []).append(r)
+        mine = runs[runs["controller"] == c.name]
+        groups = [g for _, g in mine.groupby(shared, sort=False)] if shared else [mine]
         size = 1 if campaign.base(c.name).arm is not None else campaign.chunk_size
-        chunks = [g[k : k + size] for g in groups.values() for k in range(0, len(g), size)]
+        chunks = [g[k : k + size] for g in groups for k in range(0, len(g), size)]
         for k, chunk in enumerate(chunks):
-            out[f"{ci:02d}-{k:05d}"] = chunk
+            out[f"{ci:02d}-{k:05d}"] = chunk.reset_index(drop=True)
     return out
 
 
-def _group(campaign: Campaign, run: dict[str, Any]) -> tuple[Any, ...]:
-    """What the runs of one chunk must share: the period, the duration, and every value
-    that is not a number (a string or boolean axis), since loops are stepped together."""
-    return tuple(
-        run[key]
+def _shared(campaign: Campaign, runs: pd.DataFrame) -> list[str]:
+    """The axes whose value the runs of one chunk must share: the period, the duration,
+    and every axis that is not of numbers (strings, booleans), since loops are stepped
+    together."""
+    return [
+        key
         for key in campaign.axes
         if key in ("dt", "duration")
-        or isinstance(run[key], bool)
-        or not isinstance(run[key], int | float)
-    )
+        or runs[key].dtype == bool
+        or not pd.api.types.is_numeric_dtype(runs[key])
+    ]
+
+
+def _records(runs: pd.DataFrame) -> list[dict[str, Any]]:
+    """The runs as one dict each, of Python numbers (as a scenario's values are)."""
+    return runs.to_dict("records")
 
 
 def _scenario(base: Scenario, campaign: Campaign, run: dict[str, Any]) -> Scenario:
@@ -150,23 +156,25 @@ def loops_of(scenario: Scenario, n: int) -> Loops:
     )
 
 
-def _chunk_scenario(campaign: Campaign, runs: list[dict[str, Any]]) -> Scenario:
+def _chunk_scenario(campaign: Campaign, runs: pd.DataFrame) -> Scenario:
     """The scenario of a chunk: its first run validated as a scenario, and the numbers
     that vary between its runs applied as arrays (at array speed where they are of
     ``ARRAY_SECTIONS``; else each run is validated and the runs stacked)."""
-    base = campaign.base(runs[0]["controller"])
-    first = _scenario(base, campaign, runs[0])
-    varying = [k for k in campaign.axes if any(r[k] != runs[0][k] for r in runs)]
+    head = _records(runs.iloc[:1])[0]
+    base = campaign.base(head["controller"])
+    first = _scenario(base, campaign, head)
+    varying = [k for k in campaign.axes if runs[k].nunique() > 1]
     if all(k.partition(".")[0] in ARRAY_SECTIONS for k in varying):
-        return with_arrays(first, {k: np.array([r[k] for r in runs]) for k in varying})
-    return stacked([first, *(_scenario(base, campaign, r) for r in runs[1:])])
+        return with_arrays(first, {k: runs[k].to_numpy() for k in varying})
+    return stacked([first, *(_scenario(base, campaign, r) for r in _records(runs.iloc[1:]))])
 
 
 METRICS = ("stable", "rise_time", "settling_time", "overshoot", "steady_state_error")
 
 
-def run_chunk(campaign: Campaign, runs: list[dict[str, Any]]) -> pd.DataFrame:
-    """Simulate one chunk (one controller) and return a row of metrics per run."""
+def run_chunk(campaign: Campaign, runs: pd.DataFrame) -> pd.DataFrame:
+    """Simulate one chunk (rows of :meth:`Campaign.runs` of one controller) and return
+    them with their metrics."""
     scenario = _chunk_scenario(campaign, runs)
     if not compiled(scenario):
         return _run_one_by_one(campaign, runs)
@@ -175,18 +183,19 @@ def run_chunk(campaign: Campaign, runs: list[dict[str, Any]]) -> pd.DataFrame:
     columns = {name: out[name] for name in (*METRICS, "peak_force", "iae")}
     for gain in loops.stage.gains:
         columns[f"final_{gain}"] = out["final"][gain]
-    frame = pd.DataFrame(runs)
+    frame = runs.reset_index(drop=True)
     for name, values in columns.items():
         frame[name] = np.asarray(values, dtype=bool if name == "stable" else float)
     frame["faults"] = 0
     return frame
 
 
-def _run_one_by_one(campaign: Campaign, runs: list[dict[str, Any]]) -> pd.DataFrame:
+def _run_one_by_one(campaign: Campaign, runs: pd.DataFrame) -> pd.DataFrame:
     """The runs of a chunk the compiled engine does not take, each in its scalar loop."""
-    base = campaign.base(runs[0]["controller"])
+    records = _records(runs)
+    base = campaign.base(records[0]["controller"])
     rows = []
-    for r in runs:
+    for r in records:
         scenario = _scenario(base, campaign, r)
         contact = scenario.proximity is None or scenario.proximity.mode != "avoid"
         try:
@@ -206,11 +215,11 @@ def _run_one_by_one(campaign: Campaign, runs: list[dict[str, Any]]) -> pd.DataFr
 IDENTITY_KEY = b"compliant.chunk"
 
 
-def chunk_identity(base: Scenario, runs: list[dict[str, Any]]) -> str:
+def chunk_identity(base: Scenario, runs: pd.DataFrame) -> str:
     """What produced a chunk: the package version, its controller's ``base`` scenario as
     data (built-in or file, with the campaign's overrides) and its runs' points. A chunk
     on disk whose identity differs is another campaign's, or this one's before a change."""
-    content = {"version": __version__, "scenario": base.data, "runs": runs}
+    content = {"version": __version__, "scenario": base.data, "runs": runs.to_dict("list")}
     text = json.dumps(content, sort_keys=True, default=repr)
     return hashlib.sha256(text.encode()).hexdigest()
 
@@ -288,7 +297,7 @@ def run_campaign(
         f"{campaign.name}: chunks of up to {largest:,} runs (chunk_size)",
     )
     identities = {
-        cid: chunk_identity(bases[runs[0]["controller"]], runs) for cid, runs in chunks.items()
+        cid: chunk_identity(bases[runs["controller"].iloc[0]], runs) for cid, runs in chunks.items()
     }
     client = _connect(scheduler) if scheduler else None  # before anything is written
     out = Path(out)

@@ -28,6 +28,7 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+import pandas as pd
 
 from ..scenarios import Scenario, ScenarioError, load
 from ..scenarios.coerce import show
@@ -47,9 +48,10 @@ class Controller:
     overrides: tuple[str, ...]
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class Campaign:
-    """A validated campaign: its controllers and the design's points (one dict a point)."""
+    """A validated campaign: its controllers and the design's points (a table: a column
+    per axis, a row per point; columns, so that a million points stay a few arrays)."""
 
     name: str
     description: str
@@ -57,15 +59,16 @@ class Campaign:
     chunk_size: int
     controllers: tuple[Controller, ...]
     axes: tuple[str, ...]
-    points: tuple[dict[str, Any], ...]
+    points: pd.DataFrame
 
-    def runs(self) -> list[dict[str, Any]]:
-        """Every run: ``run`` index, ``controller`` and the varied values, in a fixed order."""
-        out: list[dict[str, Any]] = []
-        for c in self.controllers:
-            for point in self.points:
-                out.append({"run": len(out), "controller": c.name, **point})
-        return out
+    def runs(self) -> pd.DataFrame:
+        """Every run, a row: ``run`` index, ``controller`` and the varied values, each
+        controller's runs in the points' order, one controller after the other."""
+        n = len(self.points)
+        frames = [self.points.assign(controller=c.name) for c in self.controllers]
+        out = pd.concat(frames, ignore_index=True)
+        out.insert(0, "run", np.arange(n * len(self.controllers)))
+        return out[["run", "controller", *self.axes]]
 
     def base(self, controller: str) -> Scenario:
         """The scenario of ``controller`` before a point's values: its base scenario with
@@ -141,12 +144,9 @@ def load_campaign(name_or_path: str) -> Campaign:
     values = {key: _axis_values(key, table, kind, samples, rng) for key, table in axes.items()}
     if kind == "grid":
         mesh = np.meshgrid(*values.values(), indexing="ij")
-        points = [
-            dict(zip(values, (m.flat[i].item() for m in mesh), strict=True))
-            for i in range(mesh[0].size)
-        ]
+        points = pd.DataFrame({key: m.ravel() for key, m in zip(values, mesh, strict=True)})
     else:
-        points = [{key: v[i].item() for key, v in values.items()} for i in range(samples)]
+        points = pd.DataFrame(values)
     controllers: list[Controller] = []
     tables = data.get("controllers", [])
     if not isinstance(tables, list):
@@ -182,5 +182,5 @@ def load_campaign(name_or_path: str) -> Campaign:
         chunk,
         tuple(controllers),
         tuple(values),
-        tuple(points),
+        points,
     )
