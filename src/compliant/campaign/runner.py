@@ -219,9 +219,16 @@ def chunk_identity(base: Scenario, runs: pd.DataFrame) -> str:
     """What produced a chunk: the package version, its controller's ``base`` scenario as
     data (built-in or file, with the campaign's overrides) and its runs' points. A chunk
     on disk whose identity differs is another campaign's, or this one's before a change."""
-    content = {"version": __version__, "scenario": base.data, "runs": runs.to_dict("list")}
-    text = json.dumps(content, sort_keys=True, default=repr)
-    return hashlib.sha256(text.encode()).hexdigest()
+    columns = {name: str(runs[name].dtype) for name in runs.columns}
+    content = {"version": __version__, "scenario": base.data, "columns": columns}
+    digest = hashlib.sha256(json.dumps(content, sort_keys=True, default=repr).encode())
+    for name in runs.columns:  # numbers by their bytes (little-endian), others as JSON
+        values = runs[name].to_numpy()
+        if values.dtype.kind in "biuf":
+            digest.update(values.astype(values.dtype.newbyteorder("<")).tobytes())
+        else:
+            digest.update(json.dumps(values.tolist(), default=repr).encode())
+    return digest.hexdigest()
 
 
 def _write_parquet(frame: pd.DataFrame, path: Path, identity: str | None = None) -> None:

@@ -96,9 +96,22 @@ def transition(J_m: Any, B_m: Any, K_m: Any, k: Any, c: Any, dt: float) -> np.nd
 
 
 def _regimes(k_e: Any, J_m: Any, B_m: Any, K_m: Any, c_e: Any, dt: float) -> np.ndarray:
+    """``(3, 6, n)``: :func:`transition` of every loop free, moving in and moving out.
+    scipy's exponential costs about 6 us a matrix, so a map the same for every loop (the
+    free one, on a servo the loops share) is computed once, and where ``c_e`` is 0 for
+    every loop the map moving in is the one moving out."""
     zero = k_e * 0.0
-    regimes = ((zero, zero), (k_e, c_e + zero), (k_e, zero))
-    return np.stack([np.moveaxis(transition(J_m, B_m, K_m, k, c, dt), -1, 0) for k, c in regimes])
+
+    def maps(k: Any, c: Any) -> np.ndarray:
+        args = np.broadcast_arrays(J_m, B_m, K_m, k, c)
+        if all(np.all(a == a.flat[0]) for a in args):
+            one = transition(*(a.flat[0] for a in args), dt)
+            return np.broadcast_to(one[:, None], (6, *args[0].shape))
+        return np.moveaxis(transition(*args, dt), -1, 0)
+
+    out = maps(k_e, zero)
+    inward = out if np.all(c_e == 0.0) else maps(k_e, c_e + zero)
+    return np.stack([maps(zero, zero), inward, out])
 
 
 def select(table: Any, k: Any, c: Any) -> tuple[Any, ...]:
