@@ -103,11 +103,11 @@ def _regimes(k_e: Any, J_m: Any, B_m: Any, K_m: Any, c_e: Any, dt: float) -> np.
     zero = k_e * 0.0
 
     def maps(k: Any, c: Any) -> np.ndarray:
-        args = np.broadcast_arrays(J_m, B_m, K_m, k, c)
-        if all(np.all(a == a.flat[0]) for a in args):
-            one = transition(*(a.flat[0] for a in args), dt)
-            return np.broadcast_to(one[:, None], (6, *args[0].shape))
-        return np.moveaxis(transition(*args, dt), -1, 0)
+        J, B, K, k, c = np.broadcast_arrays(J_m, B_m, K_m, k, c)
+        if all(np.all(a == a.flat[0]) for a in (J, B, K, k, c)):
+            one = transition(J.flat[0], B.flat[0], K.flat[0], k.flat[0], c.flat[0], dt)
+            return np.broadcast_to(one[:, None], (6, *k.shape))
+        return np.moveaxis(transition(J, B, K, k, c, dt), -1, 0)
 
     out = maps(k_e, zero)
     inward = out if np.all(c_e == 0.0) else maps(k_e, c_e + zero)
