@@ -352,3 +352,42 @@ scenario = "proximity-follow"
         assert row.iae == pytest.approx(expected["iae"], rel=1e-12)
         assert row.faults == len(alone.meta["faults"])
     assert (results[results.controller == "supervised"]["faults"] > 0).all()  # the NaN at 0.5 s
+
+
+@pytest.mark.parametrize("plot", ["plot_metrics", "plot_stability_map"])
+def test_a_large_campaign_is_drawn_thinned_and_looks_the_same(tmp_path, plot, monkeypatch):
+    """20,000 runs a curve, drawn thinned (5 times ``DRAWN``) and drawn whole: the same
+    figure but for a few pixels, with a curve's extremes, its gaps (unstable runs) and an
+    unstable bucket of the stability map all kept."""
+    import matplotlib.image
+
+    from compliant.campaign import figures
+
+    n = 20_000
+    k = np.geomspace(1.0, 1e5, n)
+    stable = ~((k > 3000) & (k < 6000)) & (k < 6e4)
+    stable[n // 3] = False  # one unstable run alone: its bucket's marker must be red
+    results = pd.DataFrame(
+        {
+            "controller": "adaptive PI",
+            "environment.k_en": k,
+            "stable": stable,
+            "settling_time": 0.2 + 0.1 * np.log(k) + (k > 4500) + 3.0 * (np.arange(n) == n // 2),
+            "overshoot": np.sqrt(k) / 100 * (np.arange(n) % 2),  # a band: every bucket's extremes
+            "steady_state_error": 1 / k,
+            "iae": np.log(k),
+        }
+    )
+    draw = getattr(figures, plot)
+    draw(results, "environment.k_en", tmp_path / "thin.png", title="t")
+    monkeypatch.setattr(figures, "DRAWN", 10**9)
+    draw(results, "environment.k_en", tmp_path / "whole.png", title="t")
+    a, b = (matplotlib.image.imread(tmp_path / f"{name}.png") for name in ("thin", "whole"))
+    assert a.shape == b.shape
+    assert (np.abs(a - b).max(axis=-1) > 0.25).sum() < 400  # 320: the band's last column
+    x, marked = figures._marked(results, "environment.k_en")
+    assert len(x) == n and marked is not None  # not thinned: DRAWN is out of reach here
+    monkeypatch.undo()
+    x, marked = figures._marked(results, "environment.k_en")
+    alone = np.searchsorted(x, k[n // 3], side="right") - 1
+    assert len(x) == figures.DRAWN and not marked[alone]  # drawn whole, it hides

@@ -17,6 +17,39 @@ from ..report.labels import axis_label, quantity
 __all__ = ["plot_metrics", "plot_stability_map"]
 
 _STYLES = ("-", "--", ":", "-.")
+#: A curve or row of more points than this is drawn thinned to about this many, in
+#: buckets of consecutive points (a figure about 1000 pixels wide shows no more).
+DRAWN = 4000
+
+
+def _thinned(x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """A curve (``x`` sorted) of more than ``DRAWN`` points as each bucket's lowest and
+    highest point and its first gap (NaN), in order: the line drawn looks the same at the
+    figure's resolution, extremes and gaps included."""
+    if len(x) <= DRAWN:
+        return x, y
+    kept = []
+    for b in np.array_split(np.arange(len(x)), DRAWN // 3):
+        finite = np.isfinite(y[b])
+        chosen = set() if finite.all() else {int(np.argmin(finite))}
+        if finite.any():
+            chosen |= {
+                int(np.argmin(np.where(finite, y[b], np.inf))),
+                int(np.argmax(np.where(finite, y[b], -np.inf))),
+            }
+        kept += [b[k] for k in sorted(chosen)]
+    return x[kept], y[kept]
+
+
+def _marked(group: pd.DataFrame, axis: str) -> tuple[np.ndarray, np.ndarray]:
+    """A row's runs: ``(x, stable)``; of more than ``DRAWN`` runs, one marker a bucket of
+    consecutive runs along ``axis``, red (unstable) where one of its runs is."""
+    if len(group) <= DRAWN:
+        return group[axis].to_numpy(), group["stable"].to_numpy()
+    g = group.sort_values(axis)
+    x, stable = g[axis].to_numpy(), g["stable"].to_numpy()
+    buckets = np.array_split(np.arange(len(x)), DRAWN)
+    return np.array([x[b[0]] for b in buckets]), np.array([stable[b].all() for b in buckets])
 
 
 def _series(
@@ -62,7 +95,7 @@ def plot_metrics(
         for label, c, s, group in series:
             g = group.sort_values(axis)
             y = np.where(g["stable"], g[name], np.nan)
-            ax.plot(g[axis], y, _STYLES[s % 4], color=f"C{c}", label=label)
+            ax.plot(*_thinned(g[axis].to_numpy(), y), _STYLES[s % 4], color=f"C{c}", label=label)
         ax.set_xscale("log")
         ax.set_ylabel(ylabel)
         ax.grid(True, which="both", alpha=0.3)
@@ -93,10 +126,11 @@ def plot_stability_map(
     series = _series(results, others, units)
     fig, ax = plt.subplots(figsize=(9.0, 0.6 * len(series) + 1.6))
     for i, (_, _, _, g) in enumerate(series):
+        x, stable = _marked(g, axis)
         ax.scatter(
-            g[axis],
-            np.full(len(g), i),
-            c=np.where(g["stable"], "tab:green", "tab:red"),
+            x,
+            np.full(len(x), i),
+            c=np.where(stable, "tab:green", "tab:red"),
             s=12,
             marker="s",
         )
