@@ -45,8 +45,10 @@ from .schedule import Schedule
 
 __all__ = ["BYTES_PER_LOOP", "Loops", "run_loops", "stack_params"]
 
-#: Loops integrated by RK4 together when their regime changes inside a period.
-GATHER = 64
+#: Loops integrated by RK4 together when their regime changes inside a period: a gather
+#: costs about as much for 4 loops as for 64 (small XLA operations); in most such periods
+#: a few loops change, and 16 ran 4-8% faster than 64 on a damped surface (measured).
+GATHER = 16
 #: Loops stepped together (more run batch after batch): small enough for the cache.
 BATCH = 4096
 #: A batch's size is a multiple of this (so that similar chunks share a compiled loop).
