@@ -3,7 +3,9 @@ and campaigns of 10,000 and 100,000 runs of 5 s end to end (1,000,000 with --mil
 
 Run ``python benchmarks/bench_engine.py [--million]``. Everything is measured side by
 side in one run (best of a few repeats), so the ratios are what to read on a noisy
-machine. Prints Markdown tables (docs/performance.md keeps one such run).
+machine. The loops measured in this process run on one core (as a campaign's worker
+does, :mod:`compliant.campaign.cores`); the campaigns use every core. Prints Markdown
+tables (docs/performance.md keeps one such run).
 """
 
 from __future__ import annotations
@@ -18,6 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
+from compliant.campaign.cores import cores, pin
 from compliant.campaign.runner import loops_of
 from compliant.scenarios import load, run, with_arrays, with_values
 from compliant.sim.compiled import run_loops
@@ -113,6 +116,9 @@ def main() -> None:
     parser.add_argument("--million", action="store_true", help="also 1,000,000 runs")
     args = parser.parse_args()
     samples = load("paper-6.1").samples
+    every = cores()
+    if every:
+        pin(every[0])  # before the compiled engine starts its threads
     rows = [
         ("bare numpy PI loop (fixed spring, exact map), one core", bare_numpy_pi(LOOPS, samples)),
         ("compiled engine, adaptive PI (paper-6.1), one core", engine("paper-6.1", LOOPS)),
@@ -129,19 +135,24 @@ def main() -> None:
         ),
     ]
     reference = rows[0][1]
+    if every:
+        pin(*every)  # the campaigns' processes, started from here, may use every core
     print(f"\n| per loop-sample, {LOOPS} loops x {samples} samples | ns | ratio to bare |")
     print("|---|---|---|")
     for label, cost in rows:
         print(f"| {label} | {cost * 1e9:.1f} | {cost / reference:.2f} |")
     sizes = [(10_000, 5_000), (100_000, 10_000)] + ([(1_000_000, 50_000)] if args.million else [])
-    print("\n| campaign, runs of 5 s, --workers 2 | wall s | ns per loop-sample | ratio to bare |")
-    print("|---|---|---|---|")
+    print(
+        "\n| campaign, runs of 5 s, --workers 2 | wall s | ns per loop-sample "
+        "| loop-samples/s | ratio to bare |"
+    )
+    print("|---|---|---|---|---|")
     for runs, chunk in sizes:
         wall, peak = campaign(runs, chunk)
         per = wall / (runs * samples)
         print(
             f"| {runs:,} runs (chunks of {chunk:,}; largest process {peak:.0f} MB) | "
-            f"{wall:.1f} | {per * 1e9:.1f} | {per / reference:.2f} |"
+            f"{wall:.1f} | {per * 1e9:.1f} | {1 / per:.2e} | {per / reference:.2f} |"
         )
 
 

@@ -27,11 +27,12 @@ def cores() -> list[int]:
     return sorted(os.sched_getaffinity(0))
 
 
-def pin(core: int) -> None:
-    """Every thread of this process onto ``core``; the threads it starts later inherit it."""
+def pin(*on: int) -> None:
+    """Every thread of this process onto the cores ``on``; the threads it starts later
+    inherit them."""
     for tid in os.listdir("/proc/self/task"):
         with contextlib.suppress(ProcessLookupError):  # a thread that ended meanwhile
-            os.sched_setaffinity(int(tid), {core})
+            os.sched_setaffinity(int(tid), set(on))
 
 
 class OneCore(WorkerPlugin):
