@@ -10,6 +10,12 @@ tables (docs/performance.md keeps one such run).
 
 from __future__ import annotations
 
+import os
+
+# This process measures loops on one core: its BLAS on one thread, as a campaign worker's
+# (compliant.campaign.cores), set before numpy starts it.
+os.environ.update({"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"})
+
 import argparse
 import resource
 import subprocess

@@ -391,3 +391,25 @@ def test_a_large_campaign_is_drawn_thinned_and_looks_the_same(tmp_path, plot, mo
     x, marked = figures._marked(results, "environment.k_en")
     alone = np.searchsorted(x, k[n // 3], side="right") - 1
     assert len(x) == figures.DRAWN and not marked[alone]  # drawn whole, it hides
+
+
+def test_a_local_cluster_starts_its_workers_with_one_thread_libraries(small, tmp_path, monkeypatch):
+    """The workers kept on one core start with BLAS and OpenMP on one thread: idle
+    threads that spin on the worker's only core take it from the loop."""
+    import dask.distributed
+
+    asked = {}
+
+    class RefusedError(Exception):
+        pass
+
+    def cluster(**options):
+        asked.update(options)
+        raise RefusedError
+
+    monkeypatch.setattr(dask.distributed, "LocalCluster", cluster)
+    with pytest.raises(RefusedError):
+        run_campaign(small, tmp_path, workers=2)
+    assert asked["n_workers"] == 2 and asked["threads_per_worker"] == 1
+    threads = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
+    assert {asked["env"][name] for name in threads} == {"1"}

@@ -6,6 +6,10 @@ each ran 2.6 to 3 times slower than one process kept on one core, and one proces
 1.4 times slower (docs/performance.md): the processes move between the cores, and XLA,
 seeing two cores, splits each operation across threads. A worker kept on one core from
 its start runs XLA on one thread, with its cache its own.
+
+Its BLAS and OpenMP must run on one thread too (``ONE_THREAD``, set before the worker
+starts): a library's idle threads wait spinning, and on the one core they take it from
+the loop (a process pinned with OpenBLAS's two threads ran the engine 260 times slower).
 """
 
 from __future__ import annotations
@@ -17,7 +21,10 @@ from typing import Any
 
 from distributed.diagnostics.plugin import WorkerPlugin
 
-__all__ = ["OneCore", "cores", "pin"]
+__all__ = ["ONE_THREAD", "OneCore", "cores", "pin"]
+
+#: The environment of a worker kept on one core: its numeric libraries on one thread.
+ONE_THREAD = {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
 
 
 def cores() -> list[int]:

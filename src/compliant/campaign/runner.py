@@ -326,12 +326,16 @@ def run_campaign(
     if todo and (workers or client):
         from dask.distributed import Client, LocalCluster, as_completed
 
-        from .cores import OneCore, cores
+        from .cores import ONE_THREAD, OneCore, cores
 
         cluster = None
         if client is None:
             cluster = LocalCluster(
-                n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=":0"
+                n_workers=workers,
+                threads_per_worker=1,
+                processes=True,
+                dashboard_address=":0",
+                env=ONE_THREAD,
             )
             client = Client(cluster)
             client.register_plugin(OneCore(cores()))  # one core each (campaign.cores)
