@@ -55,7 +55,9 @@ def chunks_of(campaign: Campaign) -> dict[str, pd.DataFrame]:
     shared = _shared(campaign, runs)
     for ci, c in enumerate(campaign.controllers):
         mine = runs[runs["controller"] == c.name]
-        groups = [g for _, g in mine.groupby(shared, sort=False)] if shared else [mine]
+        groups = (
+            [g for _, g in mine.groupby(shared, sort=False, dropna=False)] if shared else [mine]
+        )
         size = 1 if campaign.base(c.name).arm is not None else campaign.chunk_size
         chunks = [g[k : k + size] for g in groups for k in range(0, len(g), size)]
         for k, chunk in enumerate(chunks):
