@@ -413,3 +413,21 @@ def test_a_local_cluster_starts_its_workers_with_one_thread_libraries(small, tmp
     assert asked["n_workers"] == 2 and asked["threads_per_worker"] == 1
     threads = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
     assert {asked["env"][name] for name in threads} == {"1"}
+
+
+def test_a_run_whose_period_is_not_a_number_is_refused_not_dropped(tmp_path):
+    """A period axis holding NaN: the run keeps its chunk (grouping drops no run) and is
+    refused by the scenario's rules, in one line naming dt."""
+    from compliant.campaign import run_chunk
+
+    path = tmp_path / "nan.toml"
+    path.write_text(
+        SMALL.replace("chunk_size = 3", "chunk_size = 10") + "[axes.dt]\nvalues = [0.001, nan]\n"
+    )
+    campaign = load_campaign(str(path))
+    chunks = chunks_of(campaign)
+    assert sum(len(c) for c in chunks.values()) == len(campaign.runs()) == 16
+    odd = [c for c in chunks.values() if c["dt"].isna().all()]
+    assert len(odd) == 2  # one a controller
+    with pytest.raises(ScenarioError, match="dt"):
+        run_chunk(campaign, odd[0])
