@@ -354,17 +354,18 @@ scenario = "proximity-follow"
     assert (results[results.controller == "supervised"]["faults"] > 0).all()  # the NaN at 0.5 s
 
 
+@pytest.mark.parametrize("spacing", ["log", "linear"])
 @pytest.mark.parametrize("plot", ["plot_metrics", "plot_stability_map"])
-def test_a_large_campaign_is_drawn_thinned_and_looks_the_same(tmp_path, plot, monkeypatch):
-    """20,000 runs a curve, drawn thinned (5 times ``DRAWN``) and drawn whole: the same
-    figure but for a few pixels, with a curve's extremes, its gaps (unstable runs) and an
-    unstable bucket of the stability map all kept."""
+def test_a_large_campaign_is_drawn_thinned_and_looks_the_same(tmp_path, plot, spacing, monkeypatch):
+    """20,000 runs a curve, spaced evenly on the (log) axis or not, drawn thinned (5 times
+    ``DRAWN``) and drawn whole: the same figure but for a few pixels, with a curve's
+    extremes, its gaps (unstable runs) and an unstable run's marker all kept."""
     import matplotlib.image
 
     from compliant.campaign import figures
 
     n = 20_000
-    k = np.geomspace(1.0, 1e5, n)
+    k = np.geomspace(1.0, 1e5, n) if spacing == "log" else np.linspace(1.0, 1e5, n)
     stable = ~((k > 3000) & (k < 6000)) & (k < 6e4)
     stable[n // 3] = False  # one unstable run alone: its bucket's marker must be red
     results = pd.DataFrame(
@@ -386,11 +387,12 @@ def test_a_large_campaign_is_drawn_thinned_and_looks_the_same(tmp_path, plot, mo
     assert a.shape == b.shape
     assert (np.abs(a - b).max(axis=-1) > 0.25).sum() < 400  # 320: the band's last column
     x, marked = figures._marked(results, "environment.k_en")
-    assert len(x) == n and marked is not None  # not thinned: DRAWN is out of reach here
+    assert np.array_equal(x, k) and np.array_equal(marked, stable)  # not thinned: all drawn
     monkeypatch.undo()
     x, marked = figures._marked(results, "environment.k_en")
-    alone = np.searchsorted(x, k[n // 3], side="right") - 1
-    assert len(x) == figures.DRAWN and not marked[alone]  # drawn whole, it hides
+    buckets = figures._buckets(k, figures.DRAWN)
+    alone = next(i for i, b in enumerate(buckets) if n // 3 in b)
+    assert len(x) == len(buckets) <= figures.DRAWN and not marked[alone]  # drawn whole, hidden
 
 
 def test_a_local_cluster_starts_its_workers_with_one_thread_libraries(small, tmp_path, monkeypatch):
@@ -431,3 +433,27 @@ def test_a_run_whose_period_is_not_a_number_is_refused_not_dropped(tmp_path):
     assert len(odd) == 2  # one a controller
     with pytest.raises(ScenarioError, match="dt"):
         run_chunk(campaign, odd[0])
+
+
+def test_a_value_that_is_not_a_number_is_refused_not_replaced(tmp_path):
+    """A chunk whose stiffness axis holds 100 and NaN: the NaN run is refused by the
+    scenario's rules, never run with its neighbour's value."""
+    from compliant.campaign import run_chunk
+
+    path = tmp_path / "nan.toml"
+    path.write_text(SMALL.replace("log = [10.0, 1000.0, 4]", "values = [100.0, nan]"))
+    campaign = load_campaign(str(path))
+    with pytest.raises(ScenarioError, match="k_en"):
+        run_chunk(campaign, next(iter(chunks_of(campaign).values())))
+
+
+def test_chunk_identity_tells_apart_axes_swapped_with_their_values(small):
+    """Two campaigns whose two axes trade names and values are two campaigns."""
+    from compliant.campaign.runner import chunk_identity
+
+    base = small.base("adaptive PI")
+    one = pd.DataFrame({"run": [0, 1], "a": [1.0, 2.0], "b": [3.0, 4.0]})
+    two = pd.DataFrame({"run": [0, 1], "b": [1.0, 2.0], "a": [3.0, 4.0]})
+    assert chunk_identity(base, one) != chunk_identity(base, two)
+    assert chunk_identity(base, one) == chunk_identity(base, one.copy())
+    assert chunk_identity(base, one) != chunk_identity(base, one.assign(a=[1.0, 2.5]))

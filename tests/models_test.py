@@ -1,5 +1,7 @@
 """Servo axis (1), surface (2) and docs/equations.md §6, force sensor."""
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 import scipy.integrate
@@ -8,6 +10,7 @@ from compliant.models import (
     ForceSensor,
     ForceSensorParams,
     ServoAxis,
+    ServoAxisParams,
     Surface,
     SurfaceParams,
     series_stiffness,
@@ -132,3 +135,34 @@ def test_sensor_delay_shifts_the_measurement():
 def test_a_relative_stiffness_jump():
     s = Surface(SurfaceParams(k_en=100.0, changes=((1.0, 50.0),), jump_time=2.0, jump_ratio=4.0))
     np.testing.assert_allclose(s.stiffness(np.array([0.5, 1.5, 2.5])), [100.0, 50.0, 200.0])
+
+
+@pytest.mark.parametrize(
+    "k_e, c_e, servo_varies",
+    [
+        (np.geomspace(1.0, 1e4, 7), 10.0, False),  # the free map shared
+        (np.geomspace(1.0, 1e4, 7), 0.0, False),  # moving in = moving out, shared
+        (np.geomspace(1.0, 1e4, 7), np.array([0.0, 5.0, 0.0, 1.0, 0.0, 0.0, 2.0]), True),
+        (np.full(5, 50.0), 0.0, False),  # every map the same
+        (np.full((2, 3), 50.0), 10.0, False),
+        (np.array([]), 10.0, False),
+        (50.0, 10.0, False),
+    ],
+)
+def test_a_batch_of_regime_maps_is_each_loop_s_own_exactly(k_e, c_e, servo_varies):
+    """``ServoAxis.regimes`` (maps shared between loops computed once): bit for bit the
+    maps of each loop computed alone by ``transition``, free, moving in and moving out."""
+    from compliant.models.axis import transition
+
+    servo = ServoAxisParams.from_ab(10.0, 100.0, 1e4)
+    k = np.asarray(k_e, dtype=float)
+    J = servo.J_m * (1.0 + 0.1 * np.arange(k.size).reshape(k.shape)) if servo_varies else servo.J_m
+    c = np.broadcast_to(c_e, k.shape)
+    axis = ServoAxis(replace(servo, J_m=J), Surface(SurfaceParams(c_e=c_e)), dt=0.001)
+    table = axis.regimes(k_e)
+    assert table.shape == (3, 6, *k.shape)
+    for index in np.ndindex(k.shape):
+        Ji = np.broadcast_to(J, k.shape)[index]
+        for regime, (ki, ci) in enumerate([(0.0, 0.0), (k[index], c[index]), (k[index], 0.0)]):
+            alone = transition(Ji, servo.B_m, servo.K_m, ki, ci, 0.001)
+            assert np.array_equal(table[(regime, slice(None), *index)], alone)

@@ -5,7 +5,7 @@ held in a core's cache). Left to the operating system, two worker processes on t
 each ran 2.6 to 3 times slower than one process kept on one core, and one process alone
 1.4 times slower (docs/performance.md): the processes move between the cores, and XLA,
 seeing two cores, splits each operation across threads. A worker kept on one core from
-its start runs XLA on one thread, with its cache its own.
+before its first chunk runs XLA on one thread, with its cache its own.
 
 Its BLAS and OpenMP must run on one thread too (``ONE_THREAD``, set before the worker
 starts): a library's idle threads wait spinning, and on the one core they take it from

@@ -17,9 +17,21 @@ from ..report.labels import axis_label, quantity
 __all__ = ["plot_metrics", "plot_stability_map"]
 
 _STYLES = ("-", "--", ":", "-.")
-#: A curve or row of more points than this is drawn thinned to about this many, in
-#: buckets of consecutive points (a figure about 1000 pixels wide shows no more).
+#: A curve or row of more points than this is drawn thinned, in buckets of equal width
+#: on the (log) axis: ``DRAWN // 3`` for a curve, ``DRAWN`` for a row of markers (a
+#: figure about 1000 pixels wide shows no more).
 DRAWN = 4000
+
+
+def _buckets(x: np.ndarray, count: int) -> list[np.ndarray]:
+    """The indices of ``x`` (sorted, > 0: a log axis draws no other) in ``count`` buckets
+    of equal width in ``log x``, the empty ones left out."""
+    drawn = np.flatnonzero(x > 0)
+    if len(drawn) == 0:
+        return []
+    log = np.log(x[drawn])
+    edges = np.searchsorted(log, np.linspace(log[0], log[-1], count + 1)[1:-1], side="right")
+    return [b for b in np.split(drawn, edges) if len(b)]
 
 
 def _thinned(x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -29,7 +41,7 @@ def _thinned(x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     if len(x) <= DRAWN:
         return x, y
     kept = []
-    for b in np.array_split(np.arange(len(x)), DRAWN // 3):
+    for b in _buckets(x, DRAWN // 3):
         finite = np.isfinite(y[b])
         chosen = set() if finite.all() else {int(np.argmin(finite))}
         if finite.any():
@@ -42,14 +54,16 @@ def _thinned(x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 
 def _marked(group: pd.DataFrame, axis: str) -> tuple[np.ndarray, np.ndarray]:
-    """A row's runs: ``(x, stable)``; of more than ``DRAWN`` runs, one marker a bucket of
-    consecutive runs along ``axis``, red (unstable) where one of its runs is."""
+    """A row's runs: ``(x, stable)``; of more than ``DRAWN`` runs, one marker a bucket
+    (at its middle run), red (unstable) where one of its runs is."""
     if len(group) <= DRAWN:
         return group[axis].to_numpy(), group["stable"].to_numpy()
     g = group.sort_values(axis)
     x, stable = g[axis].to_numpy(), g["stable"].to_numpy()
-    buckets = np.array_split(np.arange(len(x)), DRAWN)
-    return np.array([x[b[0]] for b in buckets]), np.array([stable[b].all() for b in buckets])
+    buckets = _buckets(x, DRAWN)
+    return np.array([x[b[len(b) // 2]] for b in buckets]), np.array(
+        [stable[b].all() for b in buckets]
+    )
 
 
 def _series(

@@ -165,7 +165,7 @@ def _chunk_scenario(campaign: Campaign, runs: pd.DataFrame) -> Scenario:
     head = _records(runs.iloc[:1])[0]
     base = campaign.base(head["controller"])
     first = _scenario(base, campaign, head)
-    varying = [k for k in campaign.axes if runs[k].nunique() > 1]
+    varying = [k for k in campaign.axes if runs[k].nunique(dropna=False) > 1]
     if all(k.partition(".")[0] in ARRAY_SECTIONS for k in varying):
         return with_arrays(first, {k: runs[k].to_numpy() for k in varying})
     return stacked([first, *(_scenario(base, campaign, r) for r in _records(runs.iloc[1:]))])
@@ -221,12 +221,12 @@ def chunk_identity(base: Scenario, runs: pd.DataFrame) -> str:
     """What produced a chunk: the package version, its controller's ``base`` scenario as
     data (built-in or file, with the campaign's overrides) and its runs' points. A chunk
     on disk whose identity differs is another campaign's, or this one's before a change."""
-    columns = {name: str(runs[name].dtype) for name in runs.columns}
-    content = {"version": __version__, "scenario": base.data, "columns": columns}
+    content = {"version": __version__, "scenario": base.data}
     digest = hashlib.sha256(json.dumps(content, sort_keys=True, default=repr).encode())
-    for name in runs.columns:  # numbers by their bytes (little-endian), others as JSON
+    for name in runs.columns:  # in order: its name and kind, then its values
         values = runs[name].to_numpy()
-        if values.dtype.kind in "biuf":
+        digest.update(json.dumps([name, values.dtype.kind, len(values)]).encode())
+        if values.dtype.kind in "biuf":  # numbers by their bytes (little-endian)
             digest.update(values.astype(values.dtype.newbyteorder("<")).tobytes())
         else:
             digest.update(json.dumps(values.tolist(), default=repr).encode())

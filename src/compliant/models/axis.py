@@ -104,9 +104,9 @@ def _regimes(k_e: Any, J_m: Any, B_m: Any, K_m: Any, c_e: Any, dt: float) -> np.
 
     def maps(k: Any, c: Any) -> np.ndarray:
         J, B, K, k, c = np.broadcast_arrays(J_m, B_m, K_m, k, c)
-        if all(np.all(a == a.flat[0]) for a in (J, B, K, k, c)):
+        if k.size > 1 and all(np.all(a == a.flat[0]) for a in (J, B, K, k, c)):
             one = transition(J.flat[0], B.flat[0], K.flat[0], k.flat[0], c.flat[0], dt)
-            return np.broadcast_to(one[:, None], (6, *k.shape))
+            return np.broadcast_to(one.reshape(6, *(1,) * k.ndim), (6, *k.shape))
         return np.moveaxis(transition(J, B, K, k, c, dt), -1, 0)
 
     out = maps(k_e, zero)
