@@ -457,3 +457,12 @@ def test_chunk_identity_tells_apart_axes_swapped_with_their_values(small):
     assert chunk_identity(base, one) != chunk_identity(base, two)
     assert chunk_identity(base, one) == chunk_identity(base, one.copy())
     assert chunk_identity(base, one) != chunk_identity(base, one.assign(a=[1.0, 2.5]))
+
+
+def test_chunks_of_another_version_are_refused_and_said_so(small, tmp_path, monkeypatch):
+    from compliant.campaign import runner
+
+    run_campaign(small, tmp_path)
+    monkeypatch.setattr(runner, "__version__", "0.0.0+another")
+    with pytest.raises(ScenarioError, match="another version of compliant"):
+        run_campaign(small, tmp_path)

@@ -255,7 +255,8 @@ def _finished(path: Path, identity: str) -> bool:
     if stored != identity.encode():
         raise ScenarioError(
             f"{path.parent.parent}: holds results of another campaign, or of this one before "
-            f"a change (chunk {path.stem} differs): use a new --out, or remove the folder"
+            f"a change or from another version of compliant (chunk {path.stem} differs): "
+            "use a new --out, or remove the folder"
         )
     return True
 
