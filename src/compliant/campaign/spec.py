@@ -64,10 +64,9 @@ class Campaign:
     def runs(self) -> pd.DataFrame:
         """Every run, a row: ``run`` index, ``controller`` and the varied values, each
         controller's runs in the points' order, one controller after the other."""
-        n = len(self.points)
         frames = [self.points.assign(controller=c.name) for c in self.controllers]
         out = pd.concat(frames, ignore_index=True)
-        out.insert(0, "run", np.arange(n * len(self.controllers)))
+        out["run"] = np.arange(len(out))
         return out[["run", "controller", *self.axes]]
 
     def base(self, controller: str) -> Scenario:
