@@ -1,5 +1,6 @@
 """The compiled engine against the scalar loop, and its streaming metrics against metrics()."""
 
+import itertools
 import math
 
 import numpy as np
@@ -131,16 +132,22 @@ def traces(rng):
     yield t, settle * 30, target
 
 
-def test_streaming_metrics_equal_metrics_on_whole_traces():
+@pytest.mark.parametrize("blocks", ["samples", "random", "whole"])
+def test_streaming_metrics_equal_metrics_on_whole_traces(blocks):
+    """Folded in a sample at a time, in blocks of random sizes (the windows' edges fall
+    inside blocks) or all at once, the metrics are those of metrics() on the traces."""
     rng = np.random.default_rng(0)
     cases = list(traces(rng))
     t = cases[0][0]
     F = np.stack([c[1] for c in cases], 1)
     target = np.stack([c[2] for c in cases], 1)
     streaming = Streaming(len(t), 1e-3, target[-1])
+    sizes = {"samples": [1], "random": rng.integers(1, 90, len(t)), "whole": [len(t)]}[blocks]
+    starts = np.cumsum(np.resize(sizes, len(t)))
+    starts = [0, *starts[starts < len(t)].tolist(), len(t)]
     acc = streaming.start()
-    for i in range(len(t)):
-        acc = streaming.update(acc, i, F[i], target[i])
+    for i, end in itertools.pairwise(starts):
+        acc = streaming.fold(acc, i, F[i:end], target[i:end])
     got = streaming.finish(acc)
     for j in range(F.shape[1]):
         expected = metrics(t, F[:, j], target[:, j])
@@ -151,6 +158,18 @@ def test_streaming_metrics_equal_metrics_on_whole_traces():
     assert got["stable"].tolist() == [True, False, False, False, True, False, True, True, False]
 
 
+def test_streaming_metrics_take_one_target_for_all_runs():
+    """A target the same for every run (one a sample) gives what a target per run does."""
+    rng = np.random.default_rng(1)
+    t, F, target = next(traces(rng))
+    F = np.stack([F, 0.5 * F, F + 1.0], 1)
+    streaming = Streaming(len(t), 1e-3, np.full(3, target[-1]))
+    one = streaming.fold(streaming.start(), 0, F, target)
+    each = streaming.fold(streaming.start(), 0, F, np.repeat(target[:, None], 3, 1))
+    assert all(np.array_equal(one[k], each[k]) for k in each)
+    assert one["peak_abs_target"].shape == (3,)
+
+
 def test_it_refuses_a_supervised_stage():
     scenario = load("fault-dropout")
     loops = loops_of(scenario, 1)
@@ -159,6 +178,23 @@ def test_it_refuses_a_supervised_stage():
     loops.stage = ControlStage(loops.stage.law, scenario.supervisor)
     with pytest.raises(TypeError, match="unsupervised"):
         run_loops(loops)
+
+
+def test_a_run_in_several_blocks_equals_one_run(monkeypatch):
+    """A noisy sensor's noise drawn ahead a block at a time: blocks of periods not a
+    multiple of ROWS, and a last block of another length (a second compiled loop), give
+    the runs of one block, to the bit."""
+    from compliant.scenarios import with_arrays
+    from compliant.sim import compiled
+
+    scenario = with_values(load("uniform"), {"duration": 0.3})
+    chunk = with_arrays(scenario, {"environment.k_en": np.geomspace(1.0, 150.0, 5)})
+    whole = run_loops(loops_of(chunk, 5), record=("F", "x_c"))
+    monkeypatch.setattr(compiled, "NOISE", 5 * 37)  # 300 periods: 8 blocks of 37, one of 4
+    parts = run_loops(loops_of(chunk, 5), record=("F", "x_c"))
+    for name, value in whole.items():
+        if name != "final":
+            np.testing.assert_array_equal(parts[name], value, err_msg=name)
 
 
 def test_many_loops_run_in_equal_batches_as_one(monkeypatch):

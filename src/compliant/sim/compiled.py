@@ -16,9 +16,11 @@ module adds is only what a compiled loop needs around them:
   (never, for a surface whose stiffness does not vary: :func:`_steady`), and the few
   loops whose contact regime changes inside a period are integrated by the axis's own
   RK4 sub-steps, gathered ``GATHER`` at a time;
-- the metrics are kept as the loops run (:class:`compliant.sim.metrics.Streaming`), so
-  memory grows with the loops, not with loops x samples: about ``BYTES_PER_LOOP`` per loop
-  (plus, for a noisy sensor, ``8 block`` bytes per loop for its noise drawn ahead).
+- the metrics are kept as the loops run (:class:`compliant.sim.metrics.Streaming`),
+  folded in ``ROWS`` periods at a time (the forces of a block kept, each figure then one
+  operation a block), so memory grows with the loops, not with loops x samples: about
+  ``BYTES_PER_LOOP`` per loop (plus, for a noisy sensor, ``8 NOISE / n`` bytes per loop
+  for its noise drawn ahead).
 
 The first sample is traced apart (a law's first sample differs: nothing to integrate
 yet); every later one shares one compiled body. ``tests/compiled_test.py`` checks the
@@ -51,8 +53,14 @@ __all__ = ["BYTES_PER_LOOP", "Loops", "run_loops", "stack_params"]
 GATHER = 16
 #: Loops stepped together (more run batch after batch): small enough for the cache.
 BATCH = 4096
+#: Periods whose metrics are folded in together (:meth:`Streaming.fold`): one operation
+#: per figure a block, not one a period (22% less a loop-sample than per period, adaptive
+#: PI; 4 the same, 16 and 32 slower and longer to compile: measured).
+ROWS = 8
 #: A batch's size is a multiple of this (so that similar chunks share a compiled loop).
 ALIGN = 64
+#: Noise samples of a noisy sensor drawn ahead at once (loops x periods; 16 MB).
+NOISE = 2**21
 #: Memory per loop of a chunk (its parameters, schedule and metrics; the carried state
 #: of a batch of ``BATCH``): a generous bound, 700 B measured on a 100,000-loop chunk.
 BYTES_PER_LOOP = 4096
@@ -349,7 +357,7 @@ def _run(loops: Loops, record: tuple[str, ...]) -> dict[str, Any]:
     x_e = np.broadcast_to(np.asarray(axis.surface.params.x_e, dtype=float), (n,))
     streaming = Streaming(samples, stage.dt, _final_target(loops, x_e))
     noisy = sensor._noisy
-    block = samples - 1 if not noisy else max(1, min(samples - 1, 2**21 // max(n, 1)))
+    block = samples - 1 if not noisy else max(1, min(samples - 1, NOISE // max(n, 1)))
     parameters = _Parameters(loops)
     key = (parameters.key, tuple(record), block)
     if key not in _COMPILED:
@@ -452,13 +460,13 @@ def _compile(
             "k_e": k_e,
             "table": table,
             "z": z,
-            "metrics": streaming.update(carry["metrics"], i, F, target),
+            "metrics": carry["metrics"],  # folded in a block at a time (block())
             "rk4": carry["rk4"] + jnp.sum(changed),
         }
         traces = {"x": x, "v": v, "F": F, "F_meas": F_meas, "x_c": x_c, "x_f": stage.x_f}
         state = stage.state
         rec = {name: traces[name] if name in traces else getattr(state, name) for name in record}
-        return out, rec
+        return out, {"record": rec, "F": F, "target": target}
 
     def traced(function: Any) -> Any:
         def run(*args: Any) -> Any:  # the objects hold tracers only while traced
@@ -467,10 +475,27 @@ def _compile(
 
         return jax.jit(run)
 
+    def block(carry: Any, xs: Any) -> Any:
+        """Periods ``xs = (i, noise)`` (a block of ``ROWS`` or fewer), then their metrics."""
+        carry, out = lax.scan(lambda c, x: period(c, x[0], x[1], True), carry, xs)
+        metrics = streaming.fold(carry["metrics"], xs[0][0], out["F"], out["target"])
+        return {**carry, "metrics": metrics}, out["record"]
+
     def first(carry: Any, noise: Any) -> Any:
-        return period(carry, jnp.asarray(0), noise, False)
+        carry, out = period(carry, jnp.asarray(0), noise, False)
+        metrics = streaming.update(carry["metrics"], 0, out["F"], out["target"])
+        return {**carry, "metrics": metrics}, out["record"]
 
     def rest(carry: Any, i: Any, noise: Any) -> Any:
-        return lax.scan(lambda c, xs: period(c, xs[0], xs[1], True), carry, (i, noise))
+        whole = len(i) // ROWS * ROWS
+        blocks = [a[:whole].reshape(-1, ROWS, *a.shape[1:]) for a in (i, noise)]
+        # a new function for each trace: lax.scan caches what it traced by function, and
+        # the models read this trace's parameters, not the last one's
+        carry, rec = lax.scan(lambda c, xs: block(c, xs), carry, tuple(blocks))
+        rec = {k: v.reshape(whole, *v.shape[2:]) for k, v in rec.items()}
+        if whole < len(i):
+            carry, left = block(carry, (i[whole:], noise[whole:]))
+            rec = {k: jnp.concatenate([rec[k], left[k]]) for k in rec}
+        return carry, rec
 
     return traced(first), traced(rest)

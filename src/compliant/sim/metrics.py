@@ -143,15 +143,15 @@ def verdict(columns: dict[str, np.ndarray], meta: dict[str, Any]) -> dict[str, A
 class Streaming:
     """:func:`metrics` of ``n`` runs of ``samples`` samples, kept one sample at a time.
 
-    For an engine that keeps no traces: :meth:`update` folds one sample of every run into
-    a few numbers per run (peaks, first and last band crossings, running sums of the
-    steady error and the IAE, the error's range in the two windows the stability test
-    judges), so memory grows with the runs, not with runs x samples. ``target_final``:
-    each run's target at its last sample, known before the run (it is carried in the
-    state). The state is a dict of arrays (numpy, or JAX inside a compiled loop).
-    :func:`metrics` reports ``stable`` as ``judge(...) is True``, which needs no count of
-    the error's crossings, so none is kept. ``tests/compiled_test.py`` checks
-    :meth:`finish` against :func:`metrics`.
+    For an engine that keeps no traces: :meth:`update` folds one sample of every run (and
+    :meth:`fold` a block of samples) into a few numbers per run (peaks, first and last
+    band crossings, running sums of the steady error and the IAE, the error's range in
+    the two windows the stability test judges), so memory grows with the runs, not with
+    runs x samples. ``target_final``: each run's target at its last sample, known before
+    the run (it is carried in the state). The state is a dict of arrays (numpy, or JAX
+    inside a compiled loop). :func:`metrics` reports ``stable`` as ``judge(...) is
+    True``, which needs no count of the error's crossings, so none is kept.
+    ``tests/compiled_test.py`` checks :meth:`finish` against :func:`metrics`.
     """
 
     def __init__(self, samples: int, dt: float, target_final: Any, *, contact: bool = True):
@@ -219,6 +219,15 @@ class Streaming:
             **window(tail, "tail"),
             **window(before, "before"),
         }
+
+    def fold(self, acc: dict[str, Any], i: Any, F: Any, target: Any) -> dict[str, Any]:
+        """The state after samples ``i`` to ``i + rows - 1``: :meth:`update` with each row
+        of ``F`` and ``target`` (``(rows, n)``, or ``(rows,)`` for a target the same for
+        every run) in turn. A compiled loop folds in a block of periods this way: each
+        figure's chain over the rows compiles to one operation a block, not one a period."""
+        for row in range(F.shape[0]):
+            acc = self.update(acc, i + row, F[row], target[row])
+        return acc
 
     def finish(self, acc: dict[str, Any]) -> dict[str, np.ndarray]:
         """The metrics of every run (arrays of ``n``) from the state after the last sample."""
