@@ -166,3 +166,27 @@ def test_a_batch_of_regime_maps_is_each_loop_s_own_exactly(k_e, c_e, servo_varie
         for regime, (ki, ci) in enumerate([(0.0, 0.0), (k[index], c[index]), (k[index], 0.0)]):
             alone = transition(Ji, servo.B_m, servo.K_m, ki, ci, 0.001)
             assert np.array_equal(table[(regime, slice(None), *index)], alone)
+
+
+def test_expm_is_scipy_s_to_the_bit():
+    """``axis.expm`` (scipy's kernels without its wrapper): every matrix of a stack equal
+    to ``scipy.linalg.expm``'s, over norms from 1e-6 to 1e2 (every Pade order, with and
+    without squaring), for the axis's maps from free to very stiff, other sizes, and the
+    triangular and diagonal matrices it hands to scipy."""
+    import scipy.linalg
+
+    from compliant.models.axis import _expm_kernels, expm
+
+    assert _expm_kernels() is not None  # this scipy has them: the fast path is tested
+    rng = np.random.default_rng(3)
+    size = 10.0 ** rng.uniform(-6, 2, 400)
+    cases = [rng.normal(size=(400, 3, 3)) * size[:, None, None]]
+    servo = np.zeros((50, 3, 3))
+    servo[:, 0, 1], servo[:, 1, 2] = 1.0, 1.0
+    servo[:, 1, 0], servo[:, 1, 1] = -np.geomspace(1.0, 1e9, 50), -10.0
+    cases.append(servo * 1e-3)  # one period of the axis, free to very stiff
+    cases += [rng.normal(size=(20, 2, 2)), rng.normal(size=(4, 5, 7, 4, 4)) * 30.0]
+    cases += [np.triu(rng.normal(size=(10, 3, 3))) * 20.0, np.diag([1.0, -2.0, 0.5])]
+    cases.append(servo[0] * 40.0)  # one matrix, squared
+    for A in cases:
+        assert np.array_equal(expm(A), scipy.linalg.expm(A))

@@ -14,7 +14,7 @@ changes is integrated again by RK4 sub-steps that re-evaluate the regime at ever
 from __future__ import annotations
 
 from dataclasses import dataclass
-from functools import partial
+from functools import cache, partial
 from typing import Any
 
 import numpy as np
@@ -76,6 +76,60 @@ class ServoAxisParams:
         return self.b * k_e / self.b_prime(k_e)
 
 
+def expm(A: np.ndarray) -> np.ndarray:
+    """``scipy.linalg.expm`` of a stack of matrices ``(..., m, m)``, to the bit.
+
+    scipy's own kernels (Pade order and scaling, then the Pade solve, then squaring)
+    called once per matrix, without the work its wrapper adds per matrix (about 4 of
+    7 us for the axis's 3x3 maps; the campaign engine's regime maps are two per loop).
+    A diagonal or triangular matrix, for which scipy takes other branches, or a scipy
+    without these kernels, goes to ``scipy.linalg.expm`` itself.
+    """
+    kernels = _expm_kernels()
+    stack = A.reshape(-1, *A.shape[-2:])
+    inside = ~np.eye(A.shape[-1], dtype=bool)
+    upper, lower = np.triu(inside), np.tril(inside)
+    generic = np.any(stack[:, upper] != 0, axis=1) & np.any(stack[:, lower] != 0, axis=1)
+    if kernels is None or A.dtype != np.float64 or not np.all(generic):
+        return scipy.linalg.expm(A)
+    out = np.empty_like(stack)
+    work = np.empty((5, *A.shape[-2:]))
+    for i, a in enumerate(stack):
+        e = _pade(kernels, a, work)
+        if e is None:  # scipy raises here; let it say why
+            return scipy.linalg.expm(A)
+        out[i] = e
+    return out.reshape(A.shape)
+
+
+def _pade(kernels: tuple[Any, Any], a: np.ndarray, work: np.ndarray) -> np.ndarray | None:
+    """The exponential of one generic matrix ``a`` by scipy's kernels (None: they failed)."""
+    order, solve = kernels
+    work[0] = a
+    m, squarings = order(work)
+    if m < 0 or solve(work, m) != 0:
+        return None
+    e = work[0]
+    for _ in range(squarings):
+        e = e @ e
+    return e
+
+
+@cache
+def _expm_kernels() -> tuple[Any, Any] | None:
+    """scipy's expm kernels, if this scipy has them and they give its ``expm`` exactly."""
+    try:
+        from scipy.linalg._matfuncs_expm import pade_UV_calc, pick_pade_structure
+    except ImportError:
+        return None
+    kernels = (pick_pade_structure, pade_UV_calc)
+    # the axis in contact over one second: scipy takes its largest Pade order and
+    # squares six times, so each of its three steps is checked
+    probe = np.array([[0.0, 1.0, 0.0], [-2.5e4, -10.0, 1.0], [0.0, 0.0, 0.0]])
+    e = _pade(kernels, probe, np.empty((5, 3, 3)))
+    return kernels if e is not None and np.array_equal(e, scipy.linalg.expm(probe)) else None
+
+
 def transition(J_m: Any, B_m: Any, K_m: Any, k: Any, c: Any, dt: float) -> np.ndarray:
     """The exact one-period map of (1) in contact regime ``(k, c)``, ``x_c`` held.
 
@@ -89,7 +143,7 @@ def transition(J_m: Any, B_m: Any, K_m: Any, k: Any, c: Any, dt: float) -> np.nd
     M[..., 1, 0] = -(K_m + k) / J_m
     M[..., 1, 1] = -(B_m + c) / J_m
     M[..., 1, 2] = 1.0
-    E = scipy.linalg.expm(M * dt)
+    E = expm(M * dt)
     return np.stack(
         [E[..., 0, 0], E[..., 0, 1], E[..., 1, 0], E[..., 1, 1], E[..., 0, 2], E[..., 1, 2]], -1
     )
