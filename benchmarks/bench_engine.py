@@ -133,6 +133,10 @@ def main() -> None:
             "compiled engine, uniform (estimator, noisy late sensor), one core",
             engine("uniform", LOOPS),
         ),
+        (
+            "compiled engine, supervised (fault-stiffness-jump), one core",
+            engine("fault-stiffness-jump", LOOPS),
+        ),
         ("scalar loop (compliant run), adaptive PI, per sample", scalar("paper-6.1")),
         ("scalar loop, uniform, per sample", scalar("uniform")),
         (

@@ -354,6 +354,51 @@ scenario = "proximity-follow"
     assert (results[results.controller == "supervised"]["faults"] > 0).all()  # the NaN at 0.5 s
 
 
+def test_a_supervised_campaign_is_compiled_and_each_run_is_its_own(tmp_path, monkeypatch):
+    """fault-stiffness-jump over the stiffness (its force stop of 11 lb trips on the
+    stiffer surfaces only) runs in the compiled engine, its supervisor included: every
+    run's metrics and fault count those of the run alone. Varying a supervisor's limit
+    (which a compiled chunk shares) runs one by one, each run under its own limit."""
+    from compliant.campaign import runner
+
+    one_by_one = []
+    original = runner._run_one_by_one
+    monkeypatch.setattr(
+        runner, "_run_one_by_one", lambda c, r: one_by_one.append(len(r)) or original(c, r)
+    )
+    text = """
+name = "supervised"
+duration = 2.4
+[axes."environment.k_en"]
+values = [20.0, 100.0, 200.0]
+{limit}
+[[controllers]]
+name = "jump"
+scenario = "fault-stiffness-jump"
+{set}
+"""
+    fixed = tmp_path / "fixed.toml"
+    fixed.write_text(text.format(limit="", set='set = ["supervisor.F_stop=11.0"]'))
+    varied = tmp_path / "varied.toml"
+    limit = '[axes."supervisor.F_stop"]\nvalues = [20.0, 11.0]'
+    varied.write_text(text.format(limit=limit, set=""))
+    frames = []
+    for path in (fixed, varied):
+        spec = load_campaign(str(path))
+        frames.append((spec, run_campaign(spec, tmp_path / path.stem)))
+        assert bool(one_by_one) == (path == varied)  # compiled; one by one
+    for spec, frame in frames:
+        for row in frame.to_dict("records"):
+            values = {k: row[k] for k in ("environment.k_en", "supervisor.F_stop") if k in row}
+            alone = run(with_values(spec.base("jump"), values))
+            c = alone.columns
+            expected = metrics(c["t"], c["F"], c["F_target"])
+            assert row["stable"] == expected["stable"]
+            assert row["iae"] == pytest.approx(expected["iae"], rel=1e-9)
+            assert row["faults"] == len(alone.meta["faults"])
+        assert 0 < frame["faults"].sum() < len(frame)
+
+
 @pytest.mark.parametrize("spacing", ["log", "linear"])
 @pytest.mark.parametrize("plot", ["plot_metrics", "plot_stability_map"])
 def test_a_large_campaign_is_drawn_thinned_and_looks_the_same(tmp_path, plot, spacing, monkeypatch):

@@ -6,8 +6,9 @@ import math
 import numpy as np
 import pytest
 
-from compliant.campaign.runner import loops_of, stacked
+from compliant.campaign.runner import compiled, loops_of, stacked
 from compliant.control.registry import COMPENSATORS
+from compliant.control.supervisor import KINDS
 from compliant.scenarios import builtin_names, load, run, with_values
 from compliant.sim.compiled import run_loops
 from compliant.sim.metrics import Streaming, metrics
@@ -15,7 +16,10 @@ from compliant.sim.metrics import Streaming, metrics
 RECORDED = ("F", "x_f", "x_c")
 #: The uniform law's estimator shrinks its covariance from k_max^2 to the data's (eight
 #: orders or more): the last digits of XLA's and Python's arithmetic differ there.
-TOLERANCE = {"uniform": 1e-8}
+#: fault-stiffness-jump ends on 10,000 lb/in: a position 1e-13 in apart (the same last
+#: digits) is a force 1e-9 lb apart (its forces agree to 2.6e-9 lb, 1.5e-10 of them, and
+#: the fault is raised at the same sample; unsupervised, 5.3e-9).
+TOLERANCE = {"uniform": 1e-8, "fault-stiffness-jump": 1e-8}
 
 
 def cases_of(name):
@@ -26,20 +30,19 @@ def cases_of(name):
     return [with_values(scenario, {key: v}) for v in values]
 
 
-def one_axis_unsupervised():
-    names = []
-    for name in builtin_names():
-        s = load(name)
-        plain = s.proximity is None and s.supervisor is None and not s.faults.active
-        if s.axis is not None and plain:
-            names.append(name)
-    return names
+def one_axis_compiled():
+    return [name for name in builtin_names() if compiled(load(name))]
 
 
 def assert_same_runs(scenarios, atol=1e-9):
     out = run_loops(loops_of(stacked(scenarios), len(scenarios)), record=RECORDED)
     for i, scenario in enumerate(scenarios):
         scalar = run(scenario)
+        faults = scalar.meta.get("faults", [])
+        assert out["faults"][i] == len(faults), scenario.name
+        if faults:  # the same fault, at the same sample
+            assert KINDS[out["fault_kind"][i] - 1] == faults[0]["kind"], scenario.name
+            assert out["fault_sample"][i] == faults[0]["sample"], scenario.name
         for name in RECORDED:
             np.testing.assert_allclose(out[name][:, i], scalar[name], rtol=0, atol=atol)
         expected = metrics(scalar["t"], scalar["F"], scalar["F_target"])
@@ -53,10 +56,11 @@ def assert_same_runs(scenarios, atol=1e-9):
 
 
 def test_the_built_in_scenarios_it_takes_are_those_it_should():
-    assert set(one_axis_unsupervised()) == {"paper-6.1", "paper-6.2", "adaptive-pid", "uniform"}
+    expected = {"paper-6.1", "paper-6.2", "adaptive-pid", "uniform", "fault-stiffness-jump"}
+    assert set(one_axis_compiled()) == expected  # fault-contact-loss approaches: one by one
 
 
-@pytest.mark.parametrize("name", one_axis_unsupervised())
+@pytest.mark.parametrize("name", one_axis_compiled())
 def test_built_in_scenarios_equal_the_scalar_loop(name):
     assert_same_runs(cases_of(name), TOLERANCE.get(name, 1e-9))
 
@@ -158,6 +162,43 @@ def test_streaming_metrics_equal_metrics_on_whole_traces(blocks):
     assert got["stable"].tolist() == [True, False, False, False, True, False, True, True, False]
 
 
+#: A loop whose command is rate-limited amplifies the last digits (XLA fuses a * b + c into
+#: one rounding, Python rounds twice): forces of about 10 lb agree to 2e-9 lb (2e-10 of
+#: them). Tighter limits can make the limited loop unstable, and then any two
+#: arithmetics part; tests/supervisor_test.py holds the supervisor of arrays of loops to
+#: the scalar one bit for bit on the same inputs.
+SUPERVISED = 1e-8
+#: The supervisors of the random supervised loops: each way to stop, with and without a
+#: lead on the force stop, an acceleration limit or none, gain bounds that bite.
+SUPERVISORS = {
+    "adaptive-pi": {"stop": "retract", "F_stop_lead": 0.02, "gain_bounds": [["k_p", -1.0, 0.006]]},
+    "pid": {"stop": "hold", "accel_max": math.inf},
+    "mrac": {"stop": "retract", "accel_max": 50.0},
+    "uniform": {"stop": "hold", "F_stop_lead": 0.02, "accel_max": math.inf},
+}
+
+
+@pytest.mark.parametrize("name", sorted(SUPERVISORS))
+def test_supervised_random_loops_equal_the_scalar_loop(name):
+    """Random loops under one supervisor (a chunk's runs share it): command limits that
+    act, a force stop about the runs' median peak (some fault, at different samples,
+    some not), hold or retract: each run's command, force, metrics and fault (kind and
+    sample) those of the scalar loop."""
+    rng = np.random.default_rng(sum(map(ord, name)) + 1)
+    limits = {  # of the built-in supervisors' size: they act in the transients
+        "x_f_max": float(rng.uniform(0.3, 1.0)),
+        "rate_max": float(rng.uniform(1.0, 3.0)),
+        "accel_max": float(rng.uniform(150.0, 500.0)),
+        **SUPERVISORS[name],
+    }
+    cases = [with_values(random_case(name, rng), {"supervisor": limits}) for _ in range(6)]
+    peaks = [float(np.max(np.abs(run(c)["F"]))) for c in cases]  # limited, never stopped
+    cases = [with_values(c, {"supervisor.F_stop": float(np.median(peaks))}) for c in cases]
+    faulted = [bool(run(c).meta["faults"]) for c in cases]
+    assert any(faulted) and not all(faulted)
+    assert_same_runs(cases, max(TOLERANCE.get(name, 0.0), SUPERVISED))
+
+
 def test_streaming_metrics_take_one_target_for_all_runs():
     """A target the same for every run (one a sample) gives what a target per run does."""
     rng = np.random.default_rng(1)
@@ -170,14 +211,15 @@ def test_streaming_metrics_take_one_target_for_all_runs():
     assert one["peak_abs_target"].shape == (3,)
 
 
-def test_it_refuses_a_supervised_stage():
-    scenario = load("fault-dropout")
-    loops = loops_of(scenario, 1)
-    from compliant.control import ControlStage
-
-    loops.stage = ControlStage(loops.stage.law, scenario.supervisor)
-    with pytest.raises(TypeError, match="unsupervised"):
-        run_loops(loops)
+def test_it_refuses_a_supervisor_that_approaches_or_tares():
+    """An approach out of contact (fault-contact-loss) steps a loop's law from another
+    sample than the others: refused, and a campaign runs it one by one."""
+    scenario = load("fault-contact-loss")
+    assert not compiled(scenario)
+    with pytest.raises(TypeError, match="one by one"):
+        run_loops(loops_of(scenario, 1))
+    taring = with_values(load("fault-stiffness-jump"), {"supervisor.tare_samples": 10})
+    assert not compiled(taring)
 
 
 def test_a_run_in_several_blocks_equals_one_run(monkeypatch):

@@ -3,6 +3,7 @@
 import contextlib
 import itertools
 import math
+from dataclasses import fields, replace
 
 import numpy as np
 import pytest
@@ -405,3 +406,79 @@ def test_clear_resumes_the_compensator_after_a_fault():
     moving = [sup.step(10.0, 5.0) for _ in range(3)]
     assert not sup.faulted and moving[-1] > moving[0]  # the integral acts again
     assert [f.kind for f in sup.faults] == ["non-finite"]  # the record stays
+
+
+#: Supervisors of arrays of loops, each rule in play: hold and retract, a lead on the
+#: force stop, no acceleration limit, gain bounds.
+LOOP_SUPERVISORS = [
+    SupervisorParams(x_f_max=0.05, rate_max=0.2, accel_max=20.0, F_stop=14.0),
+    SupervisorParams(x_f_max=0.08, rate_max=0.5, F_stop=12.0, F_stop_lead=0.005, stop="retract"),
+    SupervisorParams(x_f_max=0.1, rate_max=1.0, accel_max=100.0, F_stop=13.0, stop="retract"),
+]
+
+
+@pytest.mark.parametrize("name", ["adaptive-pi", "pid", "mrac", "adaptive-pid-velocity"])
+@pytest.mark.parametrize("limits", LOOP_SUPERVISORS, ids=["hold", "lead-retract", "retract"])
+def test_a_supervisor_of_arrays_of_loops_is_each_loop_s_own_to_the_bit(name, limits):
+    """24 loops (their own gains) through one supervisor of arrays, fed the same random
+    streams as 24 scalar supervisors: force spikes that trip the stop at different
+    samples, non-finite forces and setpoints, a setpoint the law's output overflows on,
+    limits that act. Every command, every
+    state field at the end and every fault (kind and sample) bit for bit the scalar
+    supervisor's (numpy's arithmetic is Python's)."""
+    from compliant.control.supervisor import KINDS
+    from compliant.sim.compiled import stack_params
+
+    entry, n, samples = COMPENSATORS[name], 24, 300
+    rng = np.random.default_rng(sum(map(ord, name)) + int(limits.F_stop))
+    params = [
+        entry.params(
+            dt=0.001,
+            **{
+                k: v * rng.uniform(0.7, 1.3) if isinstance(v, float) else v
+                for k, v in {**entry.example, **entry.fixed}.items()
+            },
+        )
+        for _ in range(n)
+    ]
+    bounds = [
+        (g, -1.0, 2.0 * getattr(params[0], "k_p0", 1.0))
+        for g in entry.compensator.gains
+        if g == "k_p"
+    ]
+    limits = replace(limits, gain_bounds=tuple(bounds))
+    ramp = np.minimum(np.arange(samples) / 100.0, 1.0)[:, None]
+    streams = {
+        "F_r": 10.0 * ramp * rng.uniform(0.8, 1.2, n),
+        "F": 11.0 * ramp * rng.uniform(0.5, 1.3, n) + rng.normal(0, 0.05, (samples, n)),
+        "v": rng.normal(0, 0.01, (samples, n)),
+        "x_r": 0.1 * ramp + rng.normal(0, 1e-3, (samples, n)),
+    }
+    spikes = rng.integers(50, samples, 6)
+    streams["F"][spikes, rng.integers(0, n, 6)] += 20.0  # force stops
+    streams["F"][rng.integers(0, samples, 3), rng.integers(0, n, 3)] = np.nan
+    streams["F_r"][rng.integers(0, samples), rng.integers(0, n)] = np.inf
+    streams["F_r"][rng.integers(20, samples), rng.integers(0, n)] = 1e200  # the law diverges
+    streams["x_r"][rng.integers(20, samples), rng.integers(0, n)] = 1e300
+    inputs = entry.compensator.inputs
+    one = [Supervisor(entry.compensator(p), limits) for p in params]
+    loops = Supervisor(entry.compensator(stack_params(params)), limits)
+    state = loops.supervision
+    state.x_f, state.rate, state.last_F = np.zeros(n), np.zeros(n), np.full(n, np.nan)
+    state.faulted, state.kind, state.since = np.zeros(n, bool), np.zeros(n, int), np.full(n, -1)
+    with np.errstate(all="ignore"):
+        for t in range(samples):
+            got = loops.step(*(streams[k][t] for k in inputs))
+            want = [s.step(*(float(streams[k][t, i]) for k in inputs)) for i, s in enumerate(one)]
+            assert np.array_equal(got, want), t
+    for i, s in enumerate(one):
+        for f in fields(s.inner.state):
+            if f.name != "steps":
+                assert np.array_equal(
+                    getattr(loops.inner.state, f.name)[i], getattr(s.inner.state, f.name)
+                ), f.name
+        kind = KINDS[state.kind[i] - 1] if state.kind[i] else None
+        assert (kind, state.since[i]) == (
+            (s.faults[0].kind, s.faults[0].sample) if s.faults else (None, -1)
+        )
+    assert 0 < np.count_nonzero(state.faulted) < n  # some stopped, some not

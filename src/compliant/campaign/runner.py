@@ -93,10 +93,15 @@ def _scenario(base: Scenario, campaign: Campaign, run: dict[str, Any]) -> Scenar
 
 
 def compiled(scenario: Scenario) -> bool:
-    """Whether the compiled engine runs ``scenario``: one-axis, in contact, unsupervised,
-    without injected faults. The others run one by one in the scalar loops (the arm one
-    run per chunk, so that Dask spreads them), slowly but with the same metrics."""
-    plain = scenario.supervisor is None and scenario.proximity is None
+    """Whether the compiled engine runs ``scenario``: one-axis, in contact, without
+    injected faults, unsupervised or supervised without taring or an approach out of
+    contact (:meth:`compliant.control.Supervisor.check_loops`). The others run one by
+    one in the scalar loops (the arm one run per chunk, so that Dask spreads them),
+    slowly but with the same metrics."""
+    sup = scenario.supervisor
+    admittance = COMPENSATORS[scenario.controller_type].compensator.mode == "admittance"
+    supervised = sup is None or not (sup.tare_samples or (admittance and sup.contact_force))
+    plain = supervised and scenario.proximity is None
     return scenario.axis is not None and plain and not scenario.faults.active
 
 
@@ -106,6 +111,8 @@ def stacked(scenarios: list[Scenario]) -> Scenario:
     base = scenarios[0]
     if any(s.dt != base.dt or s.duration != base.duration for s in scenarios):
         raise ScenarioError(f"{base.name}: a chunk's runs must share dt and duration")
+    if any(s.supervisor != base.supervisor for s in scenarios):
+        raise ScenarioError(f"{base.name}: a chunk's runs must share the supervisor's limits")
     for name in ("changes", "strips", "absent"):
         if any(getattr(s.surface, name) != getattr(base.surface, name) for s in scenarios):
             raise ScenarioError(
@@ -124,8 +131,8 @@ def stacked(scenarios: list[Scenario]) -> Scenario:
 
 
 def loops_of(scenario: Scenario, n: int) -> Loops:
-    """The ``n`` loops of a one-axis, unsupervised scenario whose parameters hold one value
-    per run (:func:`stacked`, :func:`compliant.scenarios.with_arrays`), for
+    """The ``n`` loops of a one-axis scenario whose parameters hold one value per run
+    (:func:`stacked`, :func:`compliant.scenarios.with_arrays`), for
     :func:`compliant.sim.compiled.run_loops`; the schedules stay parameters."""
     if scenario.axis is None:
         raise ScenarioError(f"{scenario.name}: the compiled engine runs the one-axis plant")
@@ -148,7 +155,7 @@ def loops_of(scenario: Scenario, n: int) -> Loops:
         target = TargetModel(t.tau_m, t.k_m, t.k_d, t.k_s, scenario.dt)
     x0 = scenario.surface.x_e if ref.x0 is None else ref.x0
     return Loops(
-        ControlStage(compensator),
+        ControlStage(compensator, scenario.supervisor),
         ServoAxis(scenario.axis, Surface(scenario.surface), scenario.dt),
         ForceSensor(scenario.sensor, scenario.dt),
         schedule,
@@ -165,10 +172,15 @@ def _chunk_scenario(campaign: Campaign, runs: pd.DataFrame) -> Scenario:
     head = _records(runs.iloc[:1])[0]
     base = campaign.base(head["controller"])
     first = _scenario(base, campaign, head)
-    varying = [k for k in campaign.axes if runs[k].nunique(dropna=False) > 1]
+    varying = _varying(campaign, runs)
     if all(k.partition(".")[0] in ARRAY_SECTIONS for k in varying):
         return with_arrays(first, {k: runs[k].to_numpy() for k in varying})
     return stacked([first, *(_scenario(base, campaign, r) for r in _records(runs.iloc[1:]))])
+
+
+def _varying(campaign: Campaign, runs: pd.DataFrame) -> list[str]:
+    """The campaign's axes whose value differs between ``runs``."""
+    return [k for k in campaign.axes if runs[k].nunique(dropna=False) > 1]
 
 
 METRICS = ("stable", "rise_time", "settling_time", "overshoot", "steady_state_error")
@@ -177,6 +189,8 @@ METRICS = ("stable", "rise_time", "settling_time", "overshoot", "steady_state_er
 def run_chunk(campaign: Campaign, runs: pd.DataFrame) -> pd.DataFrame:
     """Simulate one chunk (rows of :meth:`Campaign.runs` of one controller) and return
     them with their metrics."""
+    if any(k.startswith("supervisor.") for k in _varying(campaign, runs)):
+        return _run_one_by_one(campaign, runs)  # a compiled supervisor's limits are shared
     scenario = _chunk_scenario(campaign, runs)
     if not compiled(scenario):
         return _run_one_by_one(campaign, runs)
@@ -188,7 +202,7 @@ def run_chunk(campaign: Campaign, runs: pd.DataFrame) -> pd.DataFrame:
     frame = runs.reset_index(drop=True)
     for name, values in columns.items():
         frame[name] = np.asarray(values, dtype=bool if name == "stable" else float)
-    frame["faults"] = 0
+    frame["faults"] = out["faults"]
     return frame
 
 

@@ -115,7 +115,7 @@ class ControlStage:
         ``v``: the measured velocity along the axis; ``x_e``: where the surface is, as far
         as the loop knows (the nominal surface); ``counter``: the sample counter of the
         measurement, if the source has one (a stale counter is a supervisor fault).
-        Floats, or arrays of independent loops (unsupervised). A reference that is not
+        Floats, or arrays of independent loops. A reference that is not
         finite (the loop's own, not a measurement) raises :class:`NonFiniteInputError`.
         """
         kind = self._kind

@@ -16,7 +16,12 @@ optional sample ``counter``), so a loop runs it in place of the compensator. Per
 4. **Command limits** on ``x_f``: magnitude ``x_f_max``, rate ``rate_max`` and acceleration
    ``accel_max`` per sample, with braking so the acceleration limit never forces the
    magnitude limit to be overshot. A command already within every limit comes out
-   bit-identical.
+   bit-identical. A sample whose command the limits changed (by more than
+   ``SATURATED`` of it: rounding is not saturation) does not integrate: the
+   compensator's integrals are held (anti-windup).
+
+Floats for one loop; arrays of independent loops for the compiled engine
+(:meth:`Supervisor._step_loops`, the same rules loop by loop).
 
 Like libfranka's reflexes, this is not a certified safety function (docs/safety.md).
 """
@@ -25,13 +30,18 @@ from __future__ import annotations
 
 import math
 import numbers
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 from typing import Any, Literal
 
-from .._numeric import NonFiniteError, check_params
+import numpy as np
+
+from .._numeric import NonFiniteError, check_params, namespace, select, traced
 from .base import Compensator, Wrapper
 
-__all__ = ["COUNTER_WINDOW", "Fault", "Supervisor", "SupervisorParams", "limit_command"]
+__all__ = ["COUNTER_WINDOW", "KINDS", "Fault", "Supervisor", "SupervisorParams", "limit_command"]
+
+#: The kinds of fault, by the code a supervisor of arrays of loops keeps (0: none).
+KINDS = ("non-finite", "dropout", "stale", "force")
 
 #: A sample counter behind the last one by at most this many is stale; one further back
 #: has wrapped (a 16-bit counter passing 65535) or restarted, and counts as new.
@@ -136,11 +146,13 @@ class SupervisorState:
     bias: float = 0.0  # tared from the first samples
     blend: float = 0.0  # output offset left by a retune, fading out
     blend_step: float = 0.0
+    kind: Any = 0  # arrays of loops: the latched fault's kind (KINDS), 0 for none
+    since: Any = -1  # arrays of loops: the sample it was raised at
 
 
 def limit_command(
-    target: float, x: float, v: float, dt: float, x_max: float, v_max: float, a_max: float
-) -> tuple[float, float]:
+    target: Any, x: Any, v: Any, dt: float, x_max: float, v_max: float, a_max: float
+) -> tuple[Any, Any]:
     """The next ``(x, v)`` toward ``target`` within ``|x| <= x_max``, ``|v| <= v_max`` and
     ``|dv| <= a_max dt`` per sample, braking so that the magnitude bound is reached at rest.
 
@@ -148,20 +160,54 @@ def limit_command(
     a bound on the distance the sampled deceleration ``a`` still needs, so that braking
     from any admitted speed stays feasible at every later sample. Where the bounds
     conflict (a command already too fast when the limits were set), the acceleration limit
-    wins. A ``target`` that already satisfies every limit is returned exactly.
+    wins. A ``target`` that already satisfies every limit is returned exactly. Floats, or
+    arrays of loops (``target``, ``x``, ``v``) under the same limits.
     """
     v_raw = (target - x) / dt
-    lo, hi = max(-v_max, v - a_max * dt), min(v_max, v + a_max * dt)
+    lo, hi = _max(-v_max, v - a_max * dt), _min(v_max, v + a_max * dt)
     if math.isfinite(a_max) and math.isfinite(x_max):
         ad = 2.0 * a_max * dt
-        hi = min(hi, math.sqrt(ad * ad + 2.0 * a_max * max(0.0, x_max - x)) - ad)
-        lo = max(lo, ad - math.sqrt(ad * ad + 2.0 * a_max * max(0.0, x_max + x)))
-    if abs(target) <= x_max and lo <= v_raw <= hi:
+        hi = _min(hi, _sqrt(ad * ad + 2.0 * a_max * _max(0.0, x_max - x)) - ad)
+        lo = _max(lo, ad - _sqrt(ad * ad + 2.0 * a_max * _max(0.0, x_max + x)))
+    inside = (abs(target) <= x_max) & (lo <= v_raw) & (v_raw <= hi)
+    if inside is True:
         return target, v_raw
-    v_new = min(max(v_raw, lo), hi)
-    v_new = min(max(v_new, v - a_max * dt), v + a_max * dt)  # a conflict: acceleration wins
-    x_new = min(max(x + v_new * dt, -x_max), x_max)
-    return x_new, (x_new - x) / dt
+    v_new = _min(_max(v_raw, lo), hi)
+    v_new = _min(_max(v_new, v - a_max * dt), v + a_max * dt)  # a conflict: acceleration wins
+    x_new = _min(_max(x + v_new * dt, -x_max), x_max)
+    return select(inside, target, x_new), select(inside, v_raw, (x_new - x) / dt)
+
+
+#: A command limited by less than this fraction of itself is rounding, not saturation.
+SATURATED = 1e-9
+
+
+def saturated(x_f: Any, target: Any) -> Any:
+    """Whether the limits changed the command (anti-windup holds the integrals then): by
+    more than ``SATURATED`` of it, so that a target on a limit, which rounding may put on
+    either side, decides the same way in any arithmetic."""
+    return abs(x_f - target) > SATURATED * abs(target)
+
+
+def _min(a: Any, b: Any) -> Any:
+    """``min`` of two floats, ``minimum`` elementwise where one is an array."""
+    return (
+        min(a, b)
+        if isinstance(a, float) and isinstance(b, float)
+        else namespace(a, b).minimum(a, b)
+    )
+
+
+def _max(a: Any, b: Any) -> Any:
+    return (
+        max(a, b)
+        if isinstance(a, float) and isinstance(b, float)
+        else namespace(a, b).maximum(a, b)
+    )
+
+
+def _sqrt(a: Any) -> Any:
+    return math.sqrt(a) if isinstance(a, float) else namespace(a).sqrt(a)
 
 
 class Supervisor(Wrapper):
@@ -298,8 +344,12 @@ class Supervisor(Wrapper):
             s.blend = s.blend - s.blend_step if abs(s.blend) > abs(s.blend_step) else 0.0
         return x
 
-    def step(self, *inputs: Any, counter: int | None = None) -> float:
-        """One supervised sample; the inputs are the compensator's (``F`` may be None)."""
+    def step(self, *inputs: Any, counter: int | None = None) -> Any:
+        """One supervised sample; the inputs are the compensator's (``F`` may be None).
+        Arrays of loops: :meth:`_step_loops`."""
+        F = inputs[self._F_index]
+        if isinstance(F, np.ndarray) or traced(F):
+            return self._step_loops(inputs)
         s, p = self.supervision, self.sup
         target, frozen = s.x_f, None
         if not s.faulted:
@@ -335,7 +385,72 @@ class Supervisor(Wrapper):
             for name, lo, hi in p.gain_bounds
             for value in (getattr(self.inner.state, name),)
         )
-        if frozen and (s.x_f != target or outward):  # anti-windup and projection: hold integrals
+        if frozen and (saturated(s.x_f, target) or outward):  # anti-windup, projection: hold
             self.inner.restore(frozen)
+        s.steps += 1
+        return s.x_f
+
+    def check_loops(self) -> None:
+        """Refuse what :meth:`_step_loops` does not do (a loop that must run one sample at
+        a time, :meth:`step` with floats): taring, an approach out of contact."""
+        p = self.sup
+        if p.tare_samples or (self.mode == "admittance" and p.contact_force > 0):
+            raise TypeError(
+                "the supervisor of arrays of loops does no taring and no approach out of "
+                "contact (tare_samples, contact_force): run such loops one by one"
+            )
+
+    def _step_loops(self, inputs: tuple[Any, ...]) -> Any:
+        """:meth:`step` for arrays of independent loops (the compiled engine's): every
+        measurement present, no sample counter, no taring, no approach, no retune
+        (:meth:`check_loops`). The same rules, loop by loop: the compensator is stepped
+        for every loop and put back, whole, where a loop must not step (faulted, or a
+        fault this sample), its integrals where its command is not finite or is limited
+        (anti-windup) or a gain leaves its bounds (projection). The fault is latched as
+        ``kind`` (:data:`KINDS`, 1-based) and ``since`` (its sample), for each loop.
+        ``tests/compiled_test.py`` holds it to :meth:`step` on built-in scenarios and on
+        random limits."""
+        s, p, law = self.supervision, self.sup, self.inner
+        F = inputs[self._F_index]
+        xp = namespace(*inputs)
+        fresh = ~s.faulted
+        finite_F = xp.isfinite(F)
+        finite = finite_F
+        for i, value in enumerate(inputs):
+            if i != self._F_index:
+                finite = finite & xp.isfinite(value)
+        known = fresh & finite_F  # a measurement taken: it becomes the last good one
+        rate = xp.where(xp.isnan(s.last_F), 0.0, (F - s.last_F) / self.dt)
+        s.last_F = xp.where(known, F, s.last_F)
+        force = known & ((xp.abs(F) > p.F_stop) | (xp.abs(F + p.F_stop_lead * rate) > p.F_stop))
+        stepped = known & ~force & finite
+        names = tuple(f.name for f in fields(law.state) if f.name != "steps")  # "started"
+        before = {k: xp.array(v, copy=True) for k, v in law.snapshot(names).items()}  # numpy's
+        # arrays are updated in place
+        args = list(inputs)
+        args[self._F_index] = F - s.bias
+        command = law.step(*(xp.where(stepped, value, 0.0) for value in args))  # its own only
+        diverged = stepped & ~xp.isfinite(command)
+        kept = stepped & ~diverged
+        after = law.snapshot(names)
+        law.restore({n: xp.where(stepped, after[n], before[n]) for n in names})
+        law.restore({n: xp.where(diverged, before[n], getattr(law.state, n)) for n in self._held})
+        kind = xp.where(force, KINDS.index("force") + 1, KINDS.index("non-finite") + 1)
+        now = fresh & ~kept
+        s.kind = xp.where(now, kind, s.kind)
+        s.since = xp.where(now, s.steps, s.since)
+        s.faulted = s.faulted | now
+        target = xp.where(kept, command, s.x_f)
+        if p.stop == "retract":
+            target = xp.where(s.faulted, s.x_f + self._retract * p.retract_speed * self.dt, target)
+        s.x_f, s.rate = limit_command(
+            target, s.x_f, s.rate, self.dt, p.x_f_max, p.rate_max, p.accel_max
+        )
+        outward = saturated(s.x_f, target)
+        for name, lo, hi in p.gain_bounds:
+            value, old = after[name], before[name]
+            outward = outward | ((value > hi) & (value > old)) | ((value < lo) & (value < old))
+        windup = kept & outward
+        law.restore({n: xp.where(windup, before[n], getattr(law.state, n)) for n in self._held})
         s.steps += 1
         return s.x_f

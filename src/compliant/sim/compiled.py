@@ -2,14 +2,15 @@
 
 One control period of every loop is the loop of :func:`compliant.sim.simulate` run on
 arrays: the surface's schedule and force, the sensor, the control stage
-(:class:`compliant.control.ControlStage`) and the servo axis, the same objects, written
-against an array namespace (:func:`compliant._numeric.namespace`), traced once and
-compiled by XLA (``jax.jit`` of ``lax.scan`` over time, arrays over loops). What this
-module adds is only what a compiled loop needs around them:
+(:class:`compliant.control.ControlStage`, its supervisor included) and the servo axis,
+the same objects, written against an array namespace
+(:func:`compliant._numeric.namespace`), traced once and compiled by XLA (``jax.jit`` of
+``lax.scan`` over time, arrays over loops). What this module adds is only what a
+compiled loop needs around them:
 
-- the models' changing attributes (the law's state, the sensor's filter and delay line,
-  the surface's rest position, the axis's state) are carried from one period to the
-  next as arrays, and bound to the objects while they are traced;
+- the models' changing attributes (the law's state, the supervisor's, the sensor's
+  filter and delay line, the surface's rest position, the axis's state) are carried
+  from one period to the next as arrays, and bound to the objects while they are traced;
 - the schedules (stiffness, reference, setpoint) are evaluated each period
   (:class:`compliant.sim.schedule.Schedule`), not stored;
 - the axis's regime maps are recomputed only in a period where some stiffness changed
@@ -89,8 +90,9 @@ class Loops:
         """The loops of indices ``loops`` (repeats allowed), with models of their own."""
         n, axis, sensor = len(self.x0), self.axis, self.sensor
         law = type(self.stage.law)(_sliced(self.stage.law.params, loops, n))
+        supervisor = self.stage.supervisor
         return Loops(
-            ControlStage(law),
+            ControlStage(law, None if supervisor is None else supervisor.sup),
             ServoAxis(
                 _sliced(axis.params, loops, n),
                 Surface(_sliced(axis.surface.params, loops, n)),
@@ -155,6 +157,12 @@ class _Bound:
             name for name, on in (("_u", sensor._filtered), ("_y", sensor._filtered)) if on
         )
 
+    @property
+    def supervision(self) -> Any:
+        """The supervisor's state (a reset makes a new one), or None: unsupervised."""
+        supervisor = self.loops.stage.supervisor
+        return None if supervisor is None else supervisor.supervision
+
     def read(self) -> dict[str, Any]:
         loops, n = self.loops, self.n
         law, sensor = loops.stage.law, loops.sensor
@@ -168,6 +176,7 @@ class _Bound:
             "sensor": {name: full(getattr(sensor, name)) for name in self.sensor_names},
             "past": tuple(full(p) for p in sensor._past),
             "x_e": full(loops.axis.surface.x_e),
+            "supervision": {} if self.supervision is None else _supervision(n),
         }
 
     def bind(self, carry: dict[str, Any], started: bool) -> None:
@@ -182,6 +191,8 @@ class _Bound:
         sensor._started = started
         sensor._past = tuple(carry["past"])
         loops.axis.surface.x_e = carry["x_e"]
+        for name, value in carry["supervision"].items():
+            setattr(self.supervision, name, value)
 
     def saved(self) -> Any:
         """A context that puts back every attribute :meth:`bind` sets (after tracing)."""
@@ -193,6 +204,8 @@ class _Bound:
             (sensor, (*self.sensor_names, "_started", "_past")),
             (surface, ("x_e",)),
         ]
+        if self.supervision is not None:
+            owners.append((self.supervision, (*_supervision(0), "steps")))
         return _attributes([(o, n) for o, names in owners for n in names])
 
     def take(self) -> dict[str, Any]:
@@ -205,7 +218,23 @@ class _Bound:
             "sensor": {name: getattr(sensor, name) for name in self.sensor_names},
             "past": tuple(sensor._past),
             "x_e": loops.axis.surface.x_e,
+            "supervision": {name: getattr(self.supervision, name) for name in _supervision(0)}
+            if self.supervision is not None
+            else {},
         }
+
+
+def _supervision(n: int) -> dict[str, np.ndarray]:
+    """A supervisor's changing state for ``n`` loops, before the first sample: the command
+    and its rate, the last good force (none), and no fault latched."""
+    return {
+        "x_f": np.zeros(n),
+        "rate": np.zeros(n),
+        "last_F": np.full(n, np.nan),
+        "faulted": np.zeros(n, dtype=bool),
+        "kind": np.zeros(n, dtype=np.int64),
+        "since": np.full(n, -1, dtype=np.int64),
+    }
 
 
 def _final_target(loops: Loops, x_e: np.ndarray) -> np.ndarray:
@@ -276,6 +305,8 @@ class _Parameters:
                 else:
                     key.append((name, repr(value)))
         key += [sensor._noisy, sensor._filtered, sensor._partly, sensor._length, axis.dt]
+        supervisor = loops.stage.supervisor
+        key.append(None if supervisor is None else repr(supervisor.sup))  # its limits: constants
         self.key = tuple(key)
 
     def substituted(self, values: list[Any]) -> Any:
@@ -317,7 +348,9 @@ _COMPILED: dict[Any, Any] = {}
 def run_loops(loops: Loops, record: tuple[str, ...] = ()) -> dict[str, Any]:
     """Run the loops; returns the metrics of every run (arrays of ``n``, as
     :func:`compliant.sim.metrics.metrics` names them), ``final`` (the law's state at the
-    end, per field), ``rk4_periods`` and, for each name in ``record`` (``x``, ``v``,
+    end, per field), ``faults`` (1 where the supervisor latched a fault; with a
+    supervisor, its ``fault_kind``, 1-based in :data:`compliant.control.supervisor.KINDS`,
+    and ``fault_sample``), ``rk4_periods`` and, for each name in ``record`` (``x``, ``v``,
     ``F``, ``F_meas``, ``x_c``, ``x_f`` or a law's signal), its trace ``(samples, n)``:
     for tests; a campaign records nothing.
 
@@ -349,7 +382,7 @@ def run_loops(loops: Loops, record: tuple[str, ...] = ()) -> dict[str, Any]:
 def _run(loops: Loops, record: tuple[str, ...]) -> dict[str, Any]:
     stage, axis, sensor = loops.stage, loops.axis, loops.sensor
     if stage.supervisor is not None:
-        raise TypeError("the compiled engine runs unsupervised loops")
+        stage.supervisor.check_loops()
     samples, n = loops.samples, len(loops.x0)
     stage.reset()
     axis.surface.reset()
@@ -390,6 +423,11 @@ def _run(loops: Loops, record: tuple[str, ...]) -> dict[str, Any]:
     out: dict[str, Any] = streaming.finish(carry["metrics"])
     out["final"] = {name: np.asarray(v) for name, v in carry["law"].items()}
     out["rk4_periods"] = int(carry["rk4"])
+    supervision = carry["supervision"]
+    out["faults"] = np.asarray(supervision.get("kind", np.zeros(n, dtype=np.int64)) > 0, int)
+    if supervision:
+        out["fault_kind"] = np.asarray(supervision["kind"])
+        out["fault_sample"] = np.asarray(supervision["since"])
     for name in record:
         out[name] = np.concatenate([r[name] for r in records])
     return out
@@ -424,6 +462,8 @@ def _compile(
 
     def period(carry: dict[str, Any], i: Any, noise: Any, started: bool) -> Any:
         bound.bind(carry, started)
+        if bound.supervision is not None:
+            bound.supervision.steps = i  # the samples seen: a fault's sample
         t = i * dt
         x, v = carry["x"], carry["v"]
         x_e = surface.params.x_e + 0.0 * x  # the nominal surface, as the loop knows it
