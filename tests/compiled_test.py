@@ -56,8 +56,9 @@ def assert_same_runs(scenarios, atol=1e-9):
 
 
 def test_the_built_in_scenarios_it_takes_are_those_it_should():
-    expected = {"paper-6.1", "paper-6.2", "adaptive-pid", "uniform", "fault-stiffness-jump"}
-    assert set(one_axis_compiled()) == expected  # fault-contact-loss approaches: one by one
+    expected = {"paper-6.1", "paper-6.2", "adaptive-pid", "uniform"}
+    expected |= {"fault-stiffness-jump", "fault-contact-loss"}  # supervised
+    assert set(one_axis_compiled()) == expected  # fault-dropout, -nonfinite: injected
 
 
 @pytest.mark.parametrize("name", one_axis_compiled())
@@ -209,17 +210,6 @@ def test_streaming_metrics_take_one_target_for_all_runs():
     each = streaming.fold(streaming.start(), 0, F, np.repeat(target[:, None], 3, 1))
     assert all(np.array_equal(one[k], each[k]) for k in each)
     assert one["peak_abs_target"].shape == (3,)
-
-
-def test_it_refuses_a_supervisor_that_approaches_or_tares():
-    """An approach out of contact (fault-contact-loss) steps a loop's law from another
-    sample than the others: refused, and a campaign runs it one by one."""
-    scenario = load("fault-contact-loss")
-    assert not compiled(scenario)
-    with pytest.raises(TypeError, match="one by one"):
-        run_loops(loops_of(scenario, 1))
-    taring = with_values(load("fault-stiffness-jump"), {"supervisor.tare_samples": 10})
-    assert not compiled(taring)
 
 
 def test_a_run_in_several_blocks_equals_one_run(monkeypatch):

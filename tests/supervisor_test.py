@@ -414,16 +414,23 @@ LOOP_SUPERVISORS = [
     SupervisorParams(x_f_max=0.05, rate_max=0.2, accel_max=20.0, F_stop=14.0),
     SupervisorParams(x_f_max=0.08, rate_max=0.5, F_stop=12.0, F_stop_lead=0.005, stop="retract"),
     SupervisorParams(x_f_max=0.1, rate_max=1.0, accel_max=100.0, F_stop=13.0, stop="retract"),
+    SupervisorParams(  # each loop's first step at its own sample, after the taring
+        x_f_max=0.1, F_stop=13.0, contact_force=1.0, approach_speed=0.05, tare_samples=20
+    ),
+    SupervisorParams(x_f_max=0.1, rate_max=0.5, F_stop=13.0, contact_force=2.0),  # holds
 ]
 
 
 @pytest.mark.parametrize("name", ["adaptive-pi", "pid", "mrac", "adaptive-pid-velocity"])
-@pytest.mark.parametrize("limits", LOOP_SUPERVISORS, ids=["hold", "lead-retract", "retract"])
+@pytest.mark.parametrize(
+    "limits", LOOP_SUPERVISORS, ids=["hold", "lead-retract", "retract", "approach", "contact"]
+)
 def test_a_supervisor_of_arrays_of_loops_is_each_loop_s_own_to_the_bit(name, limits):
     """24 loops (their own gains) through one supervisor of arrays, fed the same random
     streams as 24 scalar supervisors: force spikes that trip the stop at different
     samples, non-finite forces and setpoints, a setpoint the law's output overflows on,
-    limits that act. Every command, every
+    limits that act, taring, and forces that reach the contact force at each loop's own
+    sample (admittance). Every command, every
     state field at the end and every fault (kind and sample) bit for bit the scalar
     supervisor's (numpy's arithmetic is Python's)."""
     from compliant.control.supervisor import KINDS

@@ -93,16 +93,11 @@ def _scenario(base: Scenario, campaign: Campaign, run: dict[str, Any]) -> Scenar
 
 
 def compiled(scenario: Scenario) -> bool:
-    """Whether the compiled engine runs ``scenario``: one-axis, in contact, without
-    injected faults, unsupervised or supervised without taring or an approach out of
-    contact (:meth:`compliant.control.Supervisor.check_loops`). The others run one by
-    one in the scalar loops (the arm one run per chunk, so that Dask spreads them),
-    slowly but with the same metrics."""
-    sup = scenario.supervisor
-    admittance = COMPENSATORS[scenario.controller_type].compensator.mode == "admittance"
-    supervised = sup is None or not (sup.tare_samples or (admittance and sup.contact_force))
-    plain = supervised and scenario.proximity is None
-    return scenario.axis is not None and plain and not scenario.faults.active
+    """Whether the compiled engine runs ``scenario``: one-axis, in contact, supervised or
+    not, without injected faults. The others run one by one in the scalar loops (the arm
+    one run per chunk, so that Dask spreads them), slowly but with the same metrics."""
+    plain = scenario.proximity is None and not scenario.faults.active
+    return scenario.axis is not None and plain
 
 
 def stacked(scenarios: list[Scenario]) -> Scenario:

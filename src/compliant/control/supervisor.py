@@ -148,6 +148,7 @@ class SupervisorState:
     blend_step: float = 0.0
     kind: Any = 0  # arrays of loops: the latched fault's kind (KINDS), 0 for none
     since: Any = -1  # arrays of loops: the sample it was raised at
+    began: Any = False  # arrays of loops: the compensator has been stepped
 
 
 def limit_command(
@@ -390,26 +391,18 @@ class Supervisor(Wrapper):
         s.steps += 1
         return s.x_f
 
-    def check_loops(self) -> None:
-        """Refuse what :meth:`_step_loops` does not do (a loop that must run one sample at
-        a time, :meth:`step` with floats): taring, an approach out of contact."""
-        p = self.sup
-        if p.tare_samples or (self.mode == "admittance" and p.contact_force > 0):
-            raise TypeError(
-                "the supervisor of arrays of loops does no taring and no approach out of "
-                "contact (tare_samples, contact_force): run such loops one by one"
-            )
-
     def _step_loops(self, inputs: tuple[Any, ...]) -> Any:
         """:meth:`step` for arrays of independent loops (the compiled engine's): every
-        measurement present, no sample counter, no taring, no approach, no retune
-        (:meth:`check_loops`). The same rules, loop by loop: the compensator is stepped
-        for every loop and put back, whole, where a loop must not step (faulted, or a
-        fault this sample), its integrals where its command is not finite or is limited
-        (anti-windup) or a gain leaves its bounds (projection). The fault is latched as
-        ``kind`` (:data:`KINDS`, 1-based) and ``since`` (its sample), for each loop.
-        ``tests/compiled_test.py`` holds it to :meth:`step` on built-in scenarios and on
-        random limits."""
+        measurement present, no sample counter, no retune. The same rules, loop by loop:
+        the compensator is stepped for every loop and put back, whole, where a loop must
+        not step (faulted, a fault this sample, taring, out of contact), its integrals
+        where its command is not finite or is limited (anti-windup) or a gain leaves its
+        bounds (projection). Where loops may start at different samples (taring, an
+        approach), the compensator is stepped twice, as at its first sample and as at a
+        later one, and each loop takes its own. The fault is latched as ``kind``
+        (:data:`KINDS`, 1-based) and ``since`` (its sample), for each loop.
+        ``tests/supervisor_test.py`` holds it to :meth:`step` bit for bit on the same
+        inputs, ``tests/compiled_test.py`` in the compiled engine's closed loops."""
         s, p, law = self.supervision, self.sup, self.inner
         F = inputs[self._F_index]
         xp = namespace(*inputs)
@@ -423,34 +416,62 @@ class Supervisor(Wrapper):
         rate = xp.where(xp.isnan(s.last_F), 0.0, (F - s.last_F) / self.dt)
         s.last_F = xp.where(known, F, s.last_F)
         force = known & ((xp.abs(F) > p.F_stop) | (xp.abs(F + p.F_stop_lead * rate) > p.F_stop))
-        stepped = known & ~force & finite
+        usable = known & ~force & finite
+        taring = usable & (s.steps < p.tare_samples)  # free-space samples: the bias
+        s.bias = xp.where(taring, s.bias + (F - s.bias) / (s.steps + 1), s.bias)
+        F = F - s.bias
+        approach = self.mode == "admittance" and p.contact_force > 0
+        away = usable & ~taring & (xp.abs(F) <= p.contact_force)  # out of contact
+        if not approach:
+            away = xp.zeros_like(usable)
+        stepped = usable & ~taring & ~away
         names = tuple(f.name for f in fields(law.state) if f.name != "steps")  # "started"
-        before = {k: xp.array(v, copy=True) for k, v in law.snapshot(names).items()}  # numpy's
-        # arrays are updated in place
+        before = _copies(
+            xp, law.snapshot(names), xp.shape(F)
+        )  # numpy's arrays are updated in place
         args = list(inputs)
-        args[self._F_index] = F - s.bias
-        command = law.step(*(xp.where(stepped, value, 0.0) for value in args))  # its own only
+        args[self._F_index] = F
+        args = [xp.where(stepped, value, 0.0) for value in args]  # a loop's own inputs only
+        if approach or p.tare_samples:  # a loop's first step may be any sample
+            law.state.steps = 0
+            first, first_state = law.step(*args), law.snapshot(names)
+            law.restore(_copies(xp, before, xp.shape(F)))
+            law.state.steps = 1
+            command = xp.where(s.began, law.step(*args), first)
+            law.restore(
+                {n: xp.where(s.began, v, first_state[n]) for n, v in law.snapshot(names).items()}
+            )
+            s.began = s.began | stepped
+        else:
+            command = law.step(*args)
         diverged = stepped & ~xp.isfinite(command)
         kept = stepped & ~diverged
         after = law.snapshot(names)
         law.restore({n: xp.where(stepped, after[n], before[n]) for n in names})
         law.restore({n: xp.where(diverged, before[n], getattr(law.state, n)) for n in self._held})
         kind = xp.where(force, KINDS.index("force") + 1, KINDS.index("non-finite") + 1)
-        now = fresh & ~kept
+        now = fresh & ~(kept | taring | away)
         s.kind = xp.where(now, kind, s.kind)
         s.since = xp.where(now, s.steps, s.since)
         s.faulted = s.faulted | now
         target = xp.where(kept, command, s.x_f)
+        if approach and math.isfinite(p.approach_speed):  # out of contact: toward the surface
+            target = xp.where(away, s.x_f + p.approach_speed * self.dt, target)
         if p.stop == "retract":
             target = xp.where(s.faulted, s.x_f + self._retract * p.retract_speed * self.dt, target)
         s.x_f, s.rate = limit_command(
             target, s.x_f, s.rate, self.dt, p.x_f_max, p.rate_max, p.accel_max
         )
-        outward = saturated(s.x_f, target)
+        hold = saturated(s.x_f, target)  # anti-windup, and projection on the gains' bounds:
         for name, lo, hi in p.gain_bounds:
             value, old = after[name], before[name]
-            outward = outward | ((value > hi) & (value > old)) | ((value < lo) & (value < old))
-        windup = kept & outward
-        law.restore({n: xp.where(windup, before[n], getattr(law.state, n)) for n in self._held})
+            hold = hold | ((value > hi) & (value > old)) | ((value < lo) & (value < old))
+        hold = kept & hold
+        law.restore({n: xp.where(hold, before[n], getattr(law.state, n)) for n in self._held})
         s.steps += 1
         return s.x_f
+
+
+def _copies(xp: Any, values: dict[str, Any], shape: tuple[int, ...]) -> dict[str, Any]:
+    """Arrays of ``shape`` of ``values``, not views: a numpy step updates in place."""
+    return {k: xp.array(xp.broadcast_to(v, shape), copy=True) for k, v in values.items()}

@@ -226,7 +226,8 @@ class _Bound:
 
 def _supervision(n: int) -> dict[str, np.ndarray]:
     """A supervisor's changing state for ``n`` loops, before the first sample: the command
-    and its rate, the last good force (none), and no fault latched."""
+    and its rate, the last good force (none), no fault latched, no bias tared, the
+    compensator not yet stepped."""
     return {
         "x_f": np.zeros(n),
         "rate": np.zeros(n),
@@ -234,6 +235,8 @@ def _supervision(n: int) -> dict[str, np.ndarray]:
         "faulted": np.zeros(n, dtype=bool),
         "kind": np.zeros(n, dtype=np.int64),
         "since": np.full(n, -1, dtype=np.int64),
+        "bias": np.zeros(n),
+        "began": np.zeros(n, dtype=bool),
     }
 
 
@@ -381,8 +384,6 @@ def run_loops(loops: Loops, record: tuple[str, ...] = ()) -> dict[str, Any]:
 
 def _run(loops: Loops, record: tuple[str, ...]) -> dict[str, Any]:
     stage, axis, sensor = loops.stage, loops.axis, loops.sensor
-    if stage.supervisor is not None:
-        stage.supervisor.check_loops()
     samples, n = loops.samples, len(loops.x0)
     stage.reset()
     axis.surface.reset()
