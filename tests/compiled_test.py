@@ -2,6 +2,9 @@
 
 import itertools
 import math
+import os
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -254,3 +257,30 @@ def test_many_loops_run_in_equal_batches_as_one(monkeypatch):
                 np.testing.assert_array_equal(batched["final"][gain], v)
         elif name != "rk4_periods":
             np.testing.assert_array_equal(batched[name], value, err_msg=name)
+
+
+EXACT = """
+import numpy as np
+from compliant.campaign.runner import loops_of, stacked
+from compliant.scenarios import load, run, with_values
+from compliant.sim.compiled import run_loops
+case = with_values(load("fault-stiffness-jump"), {"environment.k_en": 500.0})
+out = run_loops(loops_of(stacked([case]), 1), record=("F", "x_c"))
+alone = run(case)
+print(max(float(np.max(np.abs(out[k][:, 0] - alone[k]))) for k in ("F", "x_c")))
+print(int(out["fault_sample"][0]), alone.meta["faults"][0]["sample"])
+"""
+
+
+def test_without_fused_multiply_add_the_engine_is_the_scalar_loop_to_the_bit():
+    """fault-stiffness-jump on 500 lb/in, where the paper's gains are unstable and the
+    rate limit acts: XLA's fused a * b + c alone parts the two engines there (by lb, and
+    a sample in the fault); without it (docs/campaigns.md) they are the same to the bit."""
+    env = {**os.environ, "XLA_FLAGS": "--xla_cpu_max_isa=AVX"}
+    result = subprocess.run(
+        [sys.executable, "-c", EXACT], env=env, capture_output=True, text=True, check=True
+    )
+    difference, samples = result.stdout.split("\n")[:2]
+    assert float(difference) == 0.0
+    compiled, scalar = samples.split()
+    assert compiled == scalar
