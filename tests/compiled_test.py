@@ -61,11 +61,14 @@ def assert_same_runs(scenarios, atol=1e-9):
 def test_the_built_in_scenarios_it_takes_are_those_it_should():
     expected = {"paper-6.1", "paper-6.2", "adaptive-pid", "uniform"}
     expected |= {"fault-stiffness-jump", "fault-contact-loss"}  # supervised
-    assert set(one_axis_compiled()) == expected  # fault-dropout, -nonfinite: injected
+    expected |= {"fault-dropout", "fault-nonfinite"}  # supervised, with injected faults
+    assert set(one_axis_compiled()) == expected
 
 
-@pytest.mark.parametrize("name", one_axis_compiled())
+@pytest.mark.parametrize("name", sorted(set(one_axis_compiled()) - {"fault-dropout"}))
 def test_built_in_scenarios_equal_the_scalar_loop(name):
+    """(fault-dropout: to the bit, without fused multiply-add, in the test below; with it,
+    0.13 lb apart: its bridged samples near the limits make the last digits grow.)"""
     assert_same_runs(cases_of(name), TOLERANCE.get(name, 1e-9))
 
 
@@ -264,23 +267,30 @@ import numpy as np
 from compliant.campaign.runner import loops_of, stacked
 from compliant.scenarios import load, run, with_values
 from compliant.sim.compiled import run_loops
-case = with_values(load("fault-stiffness-jump"), {"environment.k_en": 500.0})
-out = run_loops(loops_of(stacked([case]), 1), record=("F", "x_c"))
-alone = run(case)
-print(max(float(np.max(np.abs(out[k][:, 0] - alone[k]))) for k in ("F", "x_c")))
-print(int(out["fault_sample"][0]), alone.meta["faults"][0]["sample"])
+cases = [with_values(load("fault-stiffness-jump"), {"environment.k_en": 500.0})]
+cases += [load("fault-dropout"), load("fault-nonfinite")]
+for case in cases:
+    out = run_loops(loops_of(stacked([case]), 1), record=("F", "x_c"))
+    alone = run(case)
+    difference = max(float(np.max(np.abs(out[k][:, 0] - alone[k]))) for k in ("F", "x_c"))
+    faults = [f["sample"] for f in alone.meta["faults"]] or [-1]
+    print(difference, int(out["fault_sample"][0]), faults[0])
 """
 
 
 def test_without_fused_multiply_add_the_engine_is_the_scalar_loop_to_the_bit():
-    """fault-stiffness-jump on 500 lb/in, where the paper's gains are unstable and the
-    rate limit acts: XLA's fused a * b + c alone parts the two engines there (by lb, and
-    a sample in the fault); without it (docs/campaigns.md) they are the same to the bit."""
+    """Where the last digits grow: fault-stiffness-jump on 500 lb/in (the paper's gains
+    unstable, the rate limit acting) and fault-dropout (dropped samples bridged near its
+    limits), where XLA's fused a * b + c alone parts the two engines (by 0.1 to 2 lb, and
+    a sample in a fault); and fault-nonfinite. Without it (docs/campaigns.md) every trace
+    and fault is the scalar loop's, to the bit."""
     env = {**os.environ, "XLA_FLAGS": "--xla_cpu_max_isa=AVX"}
     result = subprocess.run(
         [sys.executable, "-c", EXACT], env=env, capture_output=True, text=True, check=True
     )
-    difference, samples = result.stdout.split("\n")[:2]
-    assert float(difference) == 0.0
-    compiled, scalar = samples.split()
-    assert compiled == scalar
+    lines = result.stdout.split("\n")[:3]
+    assert len(lines) == 3
+    for line in lines:
+        difference, compiled, scalar = line.split()
+        assert float(difference) == 0.0
+        assert compiled == scalar

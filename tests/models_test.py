@@ -1,5 +1,6 @@
 """Servo axis (1), surface (2) and docs/equations.md §6, force sensor."""
 
+import math
 from dataclasses import replace
 
 import numpy as np
@@ -190,3 +191,27 @@ def test_expm_is_scipy_s_to_the_bit():
     cases.append(servo[0] * 40.0)  # one matrix, squared
     for A in cases:
         assert np.array_equal(expm(A), scipy.linalg.expm(A))
+
+
+def test_a_fault_plan_is_the_injector_s_own_draws():
+    """``FaultInjector.plan``: the samples ``apply`` drops (random drops of the seeded
+    sequence, and windows), the ones it makes NaN, and its drift; refused where the faults
+    draw on the run (a delay, jitter, bursts)."""
+    from compliant.models import FaultInjector, FaultParams
+
+    params = FaultParams(
+        drop_rate=0.05, drop_windows=((0.1, 0.2),), nonfinite=(0.3, 0.41), drift=2.0, seed=3
+    )
+    plan = FaultInjector(params, 0.001).plan(600)
+    injector = FaultInjector(params, 0.001)
+    delivered = [injector.apply(k, 5.0) for k in range(600)]
+    assert plan.dropped.tolist() == [value is None for value, _ in delivered]
+    assert plan.nonfinite.tolist() == [k in (300, 410) for k in range(600)]
+    for k, (value, counter) in enumerate(delivered):
+        if value is not None:
+            assert counter == k
+            assert math.isnan(value) if plan.nonfinite[k] else value == 5.0 + 2.0 * (k * 0.001)
+    assert 20 < plan.dropped.sum() < 160 and plan.dropped[100:200].all()
+    for late in ({"delay": 2}, {"jitter": 1}, {"bursts": ((0.1, 0.2, 1.0),)}):
+        with pytest.raises(ValueError, match="draw on the run"):
+            FaultInjector(replace(params, **late), 0.001).plan(10)

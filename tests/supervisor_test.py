@@ -429,11 +429,12 @@ def test_a_supervisor_of_arrays_of_loops_is_each_loop_s_own_to_the_bit(name, lim
     """24 loops (their own gains) through one supervisor of arrays, fed the same random
     streams as 24 scalar supervisors: force spikes that trip the stop at different
     samples, non-finite forces and setpoints, a setpoint the law's output overflows on,
-    limits that act, taring, and forces that reach the contact force at each loop's own
-    sample (admittance). Every command, every
+    limits that act, taring, forces that reach the contact force at each loop's own
+    sample (admittance), dropped samples (bridged, and too many in a row) and stale
+    counters. Every command, every
     state field at the end and every fault (kind and sample) bit for bit the scalar
     supervisor's (numpy's arithmetic is Python's)."""
-    from compliant.control.supervisor import KINDS
+    from compliant.control.supervisor import KINDS, SupervisorState
     from compliant.sim.compiled import stack_params
 
     entry, n, samples = COMPENSATORS[name], 24, 300
@@ -470,13 +471,28 @@ def test_a_supervisor_of_arrays_of_loops_is_each_loop_s_own_to_the_bit(name, lim
     inputs = entry.compensator.inputs
     one = [Supervisor(entry.compensator(p), limits) for p in params]
     loops = Supervisor(entry.compensator(stack_params(params)), limits)
-    state = loops.supervision
-    state.x_f, state.rate, state.last_F = np.zeros(n), np.zeros(n), np.full(n, np.nan)
-    state.faulted, state.kind, state.since = np.zeros(n, bool), np.zeros(n, int), np.full(n, -1)
+    loops.supervision = state = SupervisorState.of_loops(n)
+    counter = np.repeat(np.arange(samples)[:, None], n, 1)
+    dropped = rng.random((samples, n)) < 0.03  # bridged
+    dropped[100:125, 3] = True  # more than max_dropped in a row: a fault
+    stale = rng.random((samples, n)) < 0.01
+    stale[:2] = False  # a counter is a sample's index: never below 0
+    counter[stale] -= 2  # an old sample again: dropped, as stale
     with np.errstate(all="ignore"):
         for t in range(samples):
-            got = loops.step(*(streams[k][t] for k in inputs))
-            want = [s.step(*(float(streams[k][t, i]) for k in inputs)) for i, s in enumerate(one)]
+            got = loops.step(
+                *(streams[k][t] for k in inputs), counter=counter[t] - 10**6 * dropped[t]
+            )
+            want = [
+                s.step(
+                    *(
+                        None if k == "F" and dropped[t, i] else float(streams[k][t, i])
+                        for k in inputs
+                    ),
+                    counter=int(counter[t, i]),
+                )
+                for i, s in enumerate(one)
+            ]
             assert np.array_equal(got, want), t
     for i, s in enumerate(one):
         for f in fields(s.inner.state):

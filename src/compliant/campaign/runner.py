@@ -30,7 +30,7 @@ from .._memory import require_memory
 from ..control.adaptive_compliance import TargetModel
 from ..control.registry import COMPENSATORS
 from ..control.stage import ControlStage
-from ..models import ForceSensor, ServoAxis, Surface
+from ..models import FaultInjector, ForceSensor, ServoAxis, Surface
 from ..report.outputs import write_atomic
 from ..scenarios import ARRAY_SECTIONS, Scenario, ScenarioError, run, with_arrays, with_values
 from ..sim import SimulationDivergedError
@@ -94,10 +94,13 @@ def _scenario(base: Scenario, campaign: Campaign, run: dict[str, Any]) -> Scenar
 
 def compiled(scenario: Scenario) -> bool:
     """Whether the compiled engine runs ``scenario``: one-axis, in contact, supervised or
-    not, without injected faults. The others run one by one in the scalar loops (the arm
-    one run per chunk, so that Dask spreads them), slowly but with the same metrics."""
-    plain = scenario.proximity is None and not scenario.faults.active
-    return scenario.axis is not None and plain
+    not, its injected faults (if any) known before the run
+    (:attr:`compliant.models.FaultParams.planned`). The others run one by one in the
+    scalar loops (the arm one run per chunk, so that Dask spreads them), slowly but with
+    the same metrics."""
+    faults = scenario.faults
+    planned = not faults.active or (faults.planned and scenario.supervisor is not None)
+    return scenario.axis is not None and scenario.proximity is None and planned
 
 
 def stacked(scenarios: list[Scenario]) -> Scenario:
@@ -106,8 +109,8 @@ def stacked(scenarios: list[Scenario]) -> Scenario:
     base = scenarios[0]
     if any(s.dt != base.dt or s.duration != base.duration for s in scenarios):
         raise ScenarioError(f"{base.name}: a chunk's runs must share dt and duration")
-    if any(s.supervisor != base.supervisor for s in scenarios):
-        raise ScenarioError(f"{base.name}: a chunk's runs must share the supervisor's limits")
+    if any(s.supervisor != base.supervisor or s.faults != base.faults for s in scenarios):
+        raise ScenarioError(f"{base.name}: a chunk's runs must share the supervisor and faults")
     for name in ("changes", "strips", "absent"):
         if any(getattr(s.surface, name) != getattr(base.surface, name) for s in scenarios):
             raise ScenarioError(
@@ -149,6 +152,9 @@ def loops_of(scenario: Scenario, n: int) -> Loops:
             raise ScenarioError(f"{scenario.name}: a compliance run needs a [target] to be judged")
         target = TargetModel(t.tau_m, t.k_m, t.k_d, t.k_s, scenario.dt)
     x0 = scenario.surface.x_e if ref.x0 is None else ref.x0
+    faults = None
+    if scenario.faults.active:
+        faults = FaultInjector(scenario.faults, scenario.dt).plan(scenario.samples)
     return Loops(
         ControlStage(compensator, scenario.supervisor),
         ServoAxis(scenario.axis, Surface(scenario.surface), scenario.dt),
@@ -157,6 +163,7 @@ def loops_of(scenario: Scenario, n: int) -> Loops:
         scenario.samples,
         np.broadcast_to(np.asarray(x0, dtype=float), (n,)).copy(),
         target,
+        faults,
     )
 
 
@@ -184,8 +191,8 @@ METRICS = ("stable", "rise_time", "settling_time", "overshoot", "steady_state_er
 def run_chunk(campaign: Campaign, runs: pd.DataFrame) -> pd.DataFrame:
     """Simulate one chunk (rows of :meth:`Campaign.runs` of one controller) and return
     them with their metrics."""
-    if any(k.startswith("supervisor.") for k in _varying(campaign, runs)):
-        return _run_one_by_one(campaign, runs)  # a compiled supervisor's limits are shared
+    if any(k.startswith(("supervisor.", "faults.")) for k in _varying(campaign, runs)):
+        return _run_one_by_one(campaign, runs)  # a compiled chunk shares these
     scenario = _chunk_scenario(campaign, runs)
     if not compiled(scenario):
         return _run_one_by_one(campaign, runs)

@@ -42,6 +42,7 @@ __all__ = ["COUNTER_WINDOW", "KINDS", "Fault", "Supervisor", "SupervisorParams",
 
 #: The kinds of fault, by the code a supervisor of arrays of loops keeps (0: none).
 KINDS = ("non-finite", "dropout", "stale", "force")
+_KIND = {kind: code for code, kind in enumerate(KINDS, 1)}
 
 #: A sample counter behind the last one by at most this many is stale; one further back
 #: has wrapped (a 16-bit counter passing 65535) or restarted, and counts as new.
@@ -149,6 +150,30 @@ class SupervisorState:
     kind: Any = 0  # arrays of loops: the latched fault's kind (KINDS), 0 for none
     since: Any = -1  # arrays of loops: the sample it was raised at
     began: Any = False  # arrays of loops: the compensator has been stepped
+
+    @classmethod
+    def of_loops(cls, n: int) -> SupervisorState:
+        """The state of ``n`` independent loops before their first sample (arrays): no
+        good measurement yet (``last_F`` NaN, ``last_counter`` -1), nothing latched."""
+        return cls(
+            x_f=np.zeros(n),  # type: ignore[arg-type]
+            rate=np.zeros(n),  # type: ignore[arg-type]
+            last_F=np.full(n, np.nan),  # type: ignore[arg-type]
+            last_counter=np.full(n, -1),  # type: ignore[arg-type]
+            dropped=np.zeros(n, dtype=np.int64),  # type: ignore[arg-type]
+            faulted=np.zeros(n, dtype=bool),  # type: ignore[arg-type]
+            kind=np.zeros(n, dtype=np.int64),
+            since=np.full(n, -1),
+            bias=np.zeros(n),  # type: ignore[arg-type]
+            began=np.zeros(n, dtype=bool),
+        )
+
+
+#: The fields of :meth:`SupervisorState.of_loops` that change from sample to sample.
+LOOP_STATE = (
+    *("x_f", "rate", "last_F", "last_counter", "dropped"),
+    *("faulted", "kind", "since", "bias", "began"),
+)
 
 
 def limit_command(
@@ -350,7 +375,7 @@ class Supervisor(Wrapper):
         Arrays of loops: :meth:`_step_loops`."""
         F = inputs[self._F_index]
         if isinstance(F, np.ndarray) or traced(F):
-            return self._step_loops(inputs)
+            return self._step_loops(inputs, counter)
         s, p = self.supervision, self.sup
         target, frozen = s.x_f, None
         if not s.faulted:
@@ -391,9 +416,11 @@ class Supervisor(Wrapper):
         s.steps += 1
         return s.x_f
 
-    def _step_loops(self, inputs: tuple[Any, ...]) -> Any:
-        """:meth:`step` for arrays of independent loops (the compiled engine's): every
-        measurement present, no sample counter, no retune. The same rules, loop by loop:
+    def _step_loops(self, inputs: tuple[Any, ...], counter: Any = None) -> Any:
+        """:meth:`step` for arrays of independent loops (the compiled engine's), from the
+        state :meth:`SupervisorState.of_loops`; no retune. ``counter``: each loop's sample
+        counter, below 0 where no measurement came (``F = None`` of one loop), or None.
+        The same rules, loop by loop:
         the compensator is stepped for every loop and put back, whole, where a loop must
         not step (faulted, a fault this sample, taring, out of contact), its integrals
         where its command is not finite or is limited (anti-windup) or a gain leaves its
@@ -408,15 +435,30 @@ class Supervisor(Wrapper):
         xp = namespace(*inputs)
         fresh = ~s.faulted
         finite_F = xp.isfinite(F)
-        finite = finite_F
+        others = xp.ones_like(finite_F)
         for i, value in enumerate(inputs):
             if i != self._F_index:
-                finite = finite & xp.isfinite(value)
-        known = fresh & finite_F  # a measurement taken: it becomes the last good one
+                others = others & xp.isfinite(value)
+        if counter is None:
+            missing = stale = xp.zeros_like(fresh)
+        else:  # a counter below 0: no measurement this sample (F is not read)
+            last: Any = s.last_counter  # an array of loops' counters, -1 for none yet
+            behind = last - counter
+            stale = (counter >= 0) & (last >= 0) & (behind >= 0)
+            stale = stale & (behind <= COUNTER_WINDOW)
+            missing = (counter < 0) | stale
+        s.dropped = xp.where(fresh & missing, s.dropped + 1, s.dropped)
+        lost = fresh & missing & ((s.dropped > p.max_dropped) | xp.isnan(s.last_F))  # a fault
+        bridged = fresh & missing & ~lost  # the last good force stands in, unchecked
+        known = fresh & ~missing & finite_F  # a measurement taken: the last good one
         rate = xp.where(xp.isnan(s.last_F), 0.0, (F - s.last_F) / self.dt)
+        s.dropped = xp.where(known, 0, s.dropped)
         s.last_F = xp.where(known, F, s.last_F)
+        if counter is not None:
+            s.last_counter = xp.where(known, counter, s.last_counter)
         force = known & ((xp.abs(F) > p.F_stop) | (xp.abs(F + p.F_stop_lead * rate) > p.F_stop))
-        usable = known & ~force & finite
+        F = xp.where(bridged, s.last_F, F)
+        usable = ((known & ~force) | bridged) & others
         taring = usable & (s.steps < p.tare_samples)  # free-space samples: the bias
         s.bias = xp.where(taring, s.bias + (F - s.bias) / (s.steps + 1), s.bias)
         F = F - s.bias
@@ -449,7 +491,10 @@ class Supervisor(Wrapper):
         after = law.snapshot(names)
         law.restore({n: xp.where(stepped, after[n], before[n]) for n in names})
         law.restore({n: xp.where(diverged, before[n], getattr(law.state, n)) for n in self._held})
-        kind = xp.where(force, KINDS.index("force") + 1, KINDS.index("non-finite") + 1)
+        kind = xp.where(
+            lost, xp.where(stale, _KIND["stale"], _KIND["dropout"]), _KIND["non-finite"]
+        )
+        kind = xp.where(force, _KIND["force"], kind)
         now = fresh & ~(kept | taring | away)
         s.kind = xp.where(now, kind, s.kind)
         s.since = xp.where(now, s.steps, s.since)

@@ -18,7 +18,7 @@ import numpy as np
 
 from .._numeric import check_params
 
-__all__ = ["FaultInjector", "FaultParams"]
+__all__ = ["FaultInjector", "FaultParams", "FaultPlan"]
 
 
 @dataclass(frozen=True, slots=True)
@@ -53,6 +53,22 @@ class FaultParams:
     def active(self) -> bool:
         return self != FaultParams(seed=self.seed)
 
+    @property
+    def planned(self) -> bool:
+        """Whether every fault is known before the run (:meth:`FaultInjector.plan`): no
+        delay, jitter or bursts, which hold back or draw on the measurements."""
+        return not (self.delay or self.jitter or self.bursts)
+
+
+@dataclass(frozen=True)
+class FaultPlan:
+    """The faults of a run known before it (:meth:`FaultInjector.plan`): the drift (lb/s)
+    and, per sample, whether it is dropped and whether it is not a number."""
+
+    drift: float
+    dropped: np.ndarray
+    nonfinite: np.ndarray
+
 
 class FaultInjector:
     """Applies :class:`FaultParams` to a stream of measurements, one per control sample."""
@@ -67,6 +83,24 @@ class FaultInjector:
         self._rng = np.random.default_rng(self.params.seed)
         self._history: list[float] = []
         self._delivered = -1
+
+    def plan(self, samples: int) -> FaultPlan:
+        """The faults of ``samples`` samples from the start, drawn as :meth:`apply` draws
+        them (the same seeded sequence, one draw a sample for random drops), for an
+        injector whose faults are all known before the run (:attr:`FaultParams.planned`):
+        the compiled engine applies them to every loop of a chunk."""
+        p = self.params
+        if not p.planned:
+            raise ValueError("FaultInjector.plan: a delay, jitter or bursts draw on the run")
+        self.reset()
+        t = np.arange(samples) * self.dt
+        dropped = np.zeros(samples, dtype=bool)
+        if p.drop_rate:
+            dropped = self._rng.random(samples) < p.drop_rate
+        for t0, t1 in p.drop_windows:
+            dropped |= (t0 <= t) & (t < t1)
+        nonfinite = np.isin(np.arange(samples), sorted(self._nan))
+        return FaultPlan(p.drift, dropped, nonfinite)
 
     def apply(self, k: int, F: float) -> tuple[float | None, int]:
         """``(value, counter)`` the controller receives at sample ``k`` for a measurement ``F``."""

@@ -42,7 +42,9 @@ import numpy as np
 
 from ..control.adaptive_compliance import TargetModel
 from ..control.stage import ControlStage
+from ..control.supervisor import LOOP_STATE, SupervisorState
 from ..models import ForceSensor, ServoAxis, Surface
+from ..models.faults import FaultPlan
 from .metrics import Streaming
 from .schedule import Schedule
 
@@ -72,7 +74,9 @@ class Loops:
     """The ``n`` loops of a chunk: models whose parameters hold one value per loop
     (:func:`stack_params`) and what each run is asked to do.
 
-    ``target``: where the judged target force comes from: ``"setpoint"`` (admittance),
+    ``faults``: the faults injected between the sensor and the stage (a supervised
+    stage's), known before the run. ``target``: where the judged target force comes
+    from: ``"setpoint"`` (admittance),
     ``"law"`` (the law's own target ``F_m``), or a
     :class:`compliant.control.adaptive_compliance.TargetModel` of the reference
     penetration (a compliance law judged against target dynamics).
@@ -85,6 +89,7 @@ class Loops:
     samples: int
     x0: np.ndarray
     target: Any = "setpoint"
+    faults: FaultPlan | None = None  # the same for every loop
 
     def subset(self, loops: np.ndarray) -> Loops:
         """The loops of indices ``loops`` (repeats allowed), with models of their own."""
@@ -103,6 +108,7 @@ class Loops:
             self.samples,
             self.x0[loops],
             self.target if isinstance(self.target, str) else _sliced(self.target, loops, n),
+            self.faults,
         )
 
 
@@ -225,19 +231,9 @@ class _Bound:
 
 
 def _supervision(n: int) -> dict[str, np.ndarray]:
-    """A supervisor's changing state for ``n`` loops, before the first sample: the command
-    and its rate, the last good force (none), no fault latched, no bias tared, the
-    compensator not yet stepped."""
-    return {
-        "x_f": np.zeros(n),
-        "rate": np.zeros(n),
-        "last_F": np.full(n, np.nan),
-        "faulted": np.zeros(n, dtype=bool),
-        "kind": np.zeros(n, dtype=np.int64),
-        "since": np.full(n, -1, dtype=np.int64),
-        "bias": np.zeros(n),
-        "began": np.zeros(n, dtype=bool),
-    }
+    """A supervisor's changing state for ``n`` loops, before the first sample."""
+    state = SupervisorState.of_loops(n)
+    return {name: getattr(state, name) for name in LOOP_STATE}
 
 
 def _final_target(loops: Loops, x_e: np.ndarray) -> np.ndarray:
@@ -293,6 +289,8 @@ class _Parameters:
         for model in (getattr(law, "target", None), loops.target):
             if model is not None and not isinstance(model, str):
                 owners.append((model, tuple(vars(model))))
+        if loops.faults is not None:
+            owners.append((loops.faults, _field_names(loops.faults)))
         self.slots: list[tuple[Any, str]] = []
         self.values: list[Any] = []
         key: list[Any] = [type(law).__name__, loops.samples, len(loops.x0), str(loops.target)]
@@ -482,7 +480,12 @@ def _compile(
             table = axis.regimes(k_e)
         F = surface.force(x, v, k_e)
         F_meas = sensor.measure(F, noise)
-        x_c = stage.step(F_meas, F_r=F_r, x_r=x_r, v=v, x_e=x_e, x=x)
+        counter = None
+        if loops.faults is not None:  # FaultInjector.apply's, planned; -1: dropped
+            plan = loops.faults
+            F_meas = jnp.where(plan.nonfinite[i], jnp.nan, F_meas + plan.drift * t)
+            counter = jnp.where(plan.dropped[i], -1, i) + jnp.zeros(n, dtype=int)
+        x_c = stage.step(F_meas, F_r=F_r, x_r=x_r, v=v, x_e=x_e, x=x, counter=counter)
         z = carry["z"]
         if target_kind == "setpoint":
             target = F_r
