@@ -167,14 +167,13 @@ def loops_of(scenario: Scenario, n: int) -> Loops:
     )
 
 
-def _chunk_scenario(campaign: Campaign, runs: pd.DataFrame) -> Scenario:
+def _chunk_scenario(campaign: Campaign, runs: pd.DataFrame, varying: list[str]) -> Scenario:
     """The scenario of a chunk: its first run validated as a scenario, and the numbers
-    that vary between its runs applied as arrays (at array speed where they are of
+    that vary between its runs (the axes ``varying``) applied as arrays (at array speed where they are of
     ``ARRAY_SECTIONS``; else each run is validated and the runs stacked)."""
     head = _records(runs.iloc[:1])[0]
     base = campaign.base(head["controller"])
     first = _scenario(base, campaign, head)
-    varying = _varying(campaign, runs)
     if all(k.partition(".")[0] in ARRAY_SECTIONS for k in varying):
         return with_arrays(first, {k: runs[k].to_numpy() for k in varying})
     return stacked([first, *(_scenario(base, campaign, r) for r in _records(runs.iloc[1:]))])
@@ -191,9 +190,10 @@ METRICS = ("stable", "rise_time", "settling_time", "overshoot", "steady_state_er
 def run_chunk(campaign: Campaign, runs: pd.DataFrame) -> pd.DataFrame:
     """Simulate one chunk (rows of :meth:`Campaign.runs` of one controller) and return
     them with their metrics."""
-    if any(k.startswith(("supervisor.", "faults.")) for k in _varying(campaign, runs)):
+    varying = _varying(campaign, runs)
+    if any(k.startswith(("supervisor.", "faults.")) for k in varying):
         return _run_one_by_one(campaign, runs)  # a compiled chunk shares these
-    scenario = _chunk_scenario(campaign, runs)
+    scenario = _chunk_scenario(campaign, runs, varying)
     if not compiled(scenario):
         return _run_one_by_one(campaign, runs)
     loops = loops_of(scenario, len(runs))

@@ -189,18 +189,23 @@ def limit_command(
     wins. A ``target`` that already satisfies every limit is returned exactly. Floats, or
     arrays of loops (``target``, ``x``, ``v``) under the same limits.
     """
+    if isinstance(target, float) and isinstance(x, float) and isinstance(v, float):
+        minimum, maximum, sqrt = min, max, math.sqrt  # one loop: Python's own, the fastest
+    else:
+        xp = namespace(target, x, v)
+        minimum, maximum, sqrt = xp.minimum, xp.maximum, xp.sqrt
     v_raw = (target - x) / dt
-    lo, hi = _max(-v_max, v - a_max * dt), _min(v_max, v + a_max * dt)
+    lo, hi = maximum(-v_max, v - a_max * dt), minimum(v_max, v + a_max * dt)
     if math.isfinite(a_max) and math.isfinite(x_max):
         ad = 2.0 * a_max * dt
-        hi = _min(hi, _sqrt(ad * ad + 2.0 * a_max * _max(0.0, x_max - x)) - ad)
-        lo = _max(lo, ad - _sqrt(ad * ad + 2.0 * a_max * _max(0.0, x_max + x)))
+        hi = minimum(hi, sqrt(ad * ad + 2.0 * a_max * maximum(0.0, x_max - x)) - ad)
+        lo = maximum(lo, ad - sqrt(ad * ad + 2.0 * a_max * maximum(0.0, x_max + x)))
     inside = (abs(target) <= x_max) & (lo <= v_raw) & (v_raw <= hi)
     if inside is True:
         return target, v_raw
-    v_new = _min(_max(v_raw, lo), hi)
-    v_new = _min(_max(v_new, v - a_max * dt), v + a_max * dt)  # a conflict: acceleration wins
-    x_new = _min(_max(x + v_new * dt, -x_max), x_max)
+    v_new = minimum(maximum(v_raw, lo), hi)
+    v_new = minimum(maximum(v_new, v - a_max * dt), v + a_max * dt)  # a conflict: acceleration wins
+    x_new = minimum(maximum(x + v_new * dt, -x_max), x_max)
     return select(inside, target, x_new), select(inside, v_raw, (x_new - x) / dt)
 
 
@@ -213,27 +218,6 @@ def saturated(x_f: Any, target: Any) -> Any:
     more than ``SATURATED`` of it, so that a target on a limit, which rounding may put on
     either side, decides the same way in any arithmetic."""
     return abs(x_f - target) > SATURATED * abs(target)
-
-
-def _min(a: Any, b: Any) -> Any:
-    """``min`` of two floats, ``minimum`` elementwise where one is an array."""
-    return (
-        min(a, b)
-        if isinstance(a, float) and isinstance(b, float)
-        else namespace(a, b).minimum(a, b)
-    )
-
-
-def _max(a: Any, b: Any) -> Any:
-    return (
-        max(a, b)
-        if isinstance(a, float) and isinstance(b, float)
-        else namespace(a, b).maximum(a, b)
-    )
-
-
-def _sqrt(a: Any) -> Any:
-    return math.sqrt(a) if isinstance(a, float) else namespace(a).sqrt(a)
 
 
 class Supervisor(Wrapper):
@@ -374,7 +358,7 @@ class Supervisor(Wrapper):
         """One supervised sample; the inputs are the compensator's (``F`` may be None).
         Arrays of loops: :meth:`_step_loops`."""
         F = inputs[self._F_index]
-        if isinstance(F, np.ndarray) or traced(F):
+        if not isinstance(F, float) and (isinstance(F, np.ndarray) or traced(F)):
             return self._step_loops(inputs, counter)
         s, p = self.supervision, self.sup
         target, frozen = s.x_f, None

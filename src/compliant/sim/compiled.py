@@ -76,8 +76,7 @@ class Loops:
 
     ``faults``: the faults injected between the sensor and the stage (a supervised
     stage's), known before the run. ``target``: where the judged target force comes
-    from: ``"setpoint"`` (admittance),
-    ``"law"`` (the law's own target ``F_m``), or a
+    from: ``"setpoint"`` (admittance), ``"law"`` (the law's own target ``F_m``), or a
     :class:`compliant.control.adaptive_compliance.TargetModel` of the reference
     penetration (a compliance law judged against target dynamics).
     """
@@ -211,7 +210,7 @@ class _Bound:
             (surface, ("x_e",)),
         ]
         if self.supervision is not None:
-            owners.append((self.supervision, (*_supervision(0), "steps")))
+            owners.append((self.supervision, (*LOOP_STATE, "steps")))
         return _attributes([(o, n) for o, names in owners for n in names])
 
     def take(self) -> dict[str, Any]:
@@ -224,7 +223,7 @@ class _Bound:
             "sensor": {name: getattr(sensor, name) for name in self.sensor_names},
             "past": tuple(sensor._past),
             "x_e": loops.axis.surface.x_e,
-            "supervision": {name: getattr(self.supervision, name) for name in _supervision(0)}
+            "supervision": {name: getattr(self.supervision, name) for name in LOOP_STATE}
             if self.supervision is not None
             else {},
         }
@@ -422,11 +421,11 @@ def _run(loops: Loops, record: tuple[str, ...]) -> dict[str, Any]:
     out: dict[str, Any] = streaming.finish(carry["metrics"])
     out["final"] = {name: np.asarray(v) for name, v in carry["law"].items()}
     out["rk4_periods"] = int(carry["rk4"])
-    supervision = carry["supervision"]
-    out["faults"] = np.asarray(supervision.get("kind", np.zeros(n, dtype=np.int64)) > 0, int)
-    if supervision:
-        out["fault_kind"] = np.asarray(supervision["kind"])
-        out["fault_sample"] = np.asarray(supervision["since"])
+    out["faults"] = np.zeros(n, dtype=int)
+    if carry["supervision"]:
+        out["fault_kind"] = np.asarray(carry["supervision"]["kind"])
+        out["fault_sample"] = np.asarray(carry["supervision"]["since"])
+        out["faults"] = (out["fault_kind"] > 0).astype(int)
     for name in record:
         out[name] = np.concatenate([r[name] for r in records])
     return out
