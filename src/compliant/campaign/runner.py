@@ -169,8 +169,9 @@ def loops_of(scenario: Scenario, n: int) -> Loops:
 
 def _chunk_scenario(campaign: Campaign, runs: pd.DataFrame, varying: list[str]) -> Scenario:
     """The scenario of a chunk: its first run validated as a scenario, and the numbers
-    that vary between its runs (the axes ``varying``) applied as arrays (at array speed where they are of
-    ``ARRAY_SECTIONS``; else each run is validated and the runs stacked)."""
+    that vary between its runs (the axes ``varying``) applied as arrays (at array speed
+    where they are of ``ARRAY_SECTIONS``; else each run is validated and the runs
+    stacked)."""
     head = _records(runs.iloc[:1])[0]
     base = campaign.base(head["controller"])
     first = _scenario(base, campaign, head)
