@@ -53,14 +53,28 @@ def run_loop(servo):
 
 @pytest.fixture(scope="session")
 def same_image():
-    """``same_image(made, stored)``: assert that two PNG figures show the same pixels (a
-    figure regenerated equals the one in docs/img; bytes would hang on the PNG writer)."""
+    """``same_image(made, stored)``: assert that a figure made again shows what the one in
+    docs/img shows: the same axes, labels, legend and curves, each curve's data within a
+    thousandth of its axes' span (the anatomy both PNGs carry, compliant.report.anatomy),
+    whatever font rasteriser drew them. A picture without an anatomy (the arm rendered by
+    MuJoCo) must have the same size and, averaged over 16x16-pixel blocks, the same
+    colours within 0.05: its scene is there, anti-aliasing aside."""
     import matplotlib.image
 
+    from compliant.report import anatomy
+
     def check(made, stored) -> None:
-        a, b = matplotlib.image.imread(made), matplotlib.image.imread(stored)
-        assert a.shape == b.shape, f"{stored}: {b.shape}, made {a.shape}: regenerate docs/img"
-        assert np.abs(a - b).max() < 0.02, f"{stored} differs from what its command makes"
+        a, b = anatomy.read(made), anatomy.read(stored)
+        if b is not None:
+            assert a is not None, f"{made} carries no anatomy"
+            wrong = anatomy.differences(a, b)
+            assert not wrong, f"{stored} differs from what its command makes: {wrong[:5]}"
+            return
+        x, y = matplotlib.image.imread(made), matplotlib.image.imread(stored)
+        assert x.shape == y.shape, f"{stored}: {y.shape}, made {x.shape}: regenerate docs/img"
+        h, w = (x.shape[0] // 16) * 16, (x.shape[1] // 16) * 16
+        blocks = [z[:h, :w].reshape(h // 16, 16, w // 16, 16, -1).mean(axis=(1, 3)) for z in (x, y)]
+        assert np.abs(blocks[0] - blocks[1]).max() < 0.05, f"{stored} differs from its command"
 
     return check
 

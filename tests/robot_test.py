@@ -100,6 +100,7 @@ def test_a_press_reaches_the_force_recovers_after_the_drop_and_retracts(
     assert press.F[t > 2.4].min() < 8.0  # the drop happened: the surface softened 4x
     assert abs(press.F.iloc[-1] - 10.0) < 0.5  # back within 5% by the end
     assert summary["verdict"]["stable"] is True
+    assert summary["chatter"] <= 0.05  # the command never works its limits back and forth
     backed_off = press.x.iloc[-1] - data.x.iloc[-1]
     assert 0.025 < backed_off < 0.035 and data.F.iloc[-1] == 0.0  # retracted 3 cm, free
     assert summary["timing"]["periods"] == len(data) - 1

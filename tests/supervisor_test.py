@@ -21,6 +21,7 @@ from compliant.models import (
     SurfaceParams,
 )
 from compliant.scenarios import load, run
+from compliant.sim.metrics import judge
 
 DT = 1e-3
 PI = COMPENSATORS["adaptive-pi"].example
@@ -36,10 +37,11 @@ def test_limits_hold_over_a_million_samples():
     targets = np.cumsum(rng.normal(0, 0.01, 1_000_000)) * 0.5 + rng.normal(0, 0.003, 1_000_000)
     jumps = rng.random(1_000_000) < 0.001
     targets[jumps] += rng.normal(0, 2, jumps.sum())
+    rates = np.diff(targets, prepend=0.0) / DT  # each target's own rate, jumps included
     x = v = 0.0
     worst_x = worst_v = worst_a = 0.0
-    for target in targets.tolist():
-        x_new, v_new = limit_command(target, x, v, DT, x_max, v_max, a_max)
+    for target, rate in zip(targets.tolist(), rates.tolist(), strict=True):
+        x_new, v_new = limit_command(target, x, v, DT, x_max, v_max, a_max, rate)
         worst_x = max(worst_x, abs(x_new) - x_max)
         worst_v = max(worst_v, abs(v_new) - v_max)
         worst_a = max(worst_a, abs(v_new - v) / DT - a_max)
@@ -50,10 +52,11 @@ def test_limits_hold_over_a_million_samples():
 def test_commands_within_the_limits_come_out_bit_identical():
     t = np.arange(200_000) * DT
     commands = 0.5 * np.sin(2 * np.pi * 0.5 * t) * (1 - np.exp(-t))  # |v| < 1.6, |a| < 6
+    rates = np.diff(commands, prepend=0.0) / DT
     x = v = 0.0
     out = []
-    for c in commands.tolist():
-        x, v = limit_command(c, x, v, DT, 1.0, 2.0, 50.0)
+    for c, rate in zip(commands.tolist(), rates.tolist(), strict=True):
+        x, v = limit_command(c, x, v, DT, 1.0, 2.0, 50.0, rate)
         out.append(x)
     np.testing.assert_array_equal(out, commands)
 
@@ -277,7 +280,9 @@ def test_stiffness_jump_is_stopped_near_the_threshold_in_a_safe_state():
     assert np.ptp(end) < 1e-6 and abs(end[-1] + scenario.supervisor.x_f_max) < 1e-6
     assert np.max(r.window("F", 4.5, 5.0)) == 0.0  # off the surface
     unsupervised = run(load("fault-stiffness-jump", ["supervisor.F_stop=1e9"]))
-    assert np.max(unsupervised["F"]) > 10 * F_stop  # the paper's gains are unstable there
+    # the paper's gains are unstable there: the limits bound the oscillation, no more
+    assert judge(unsupervised["F"], unsupervised["F_target"]) is False
+    assert np.max(unsupervised["F"]) > 5 * F_stop
 
 
 def test_adaptive_gains_are_kept_within_bounds_by_projection():

@@ -17,6 +17,7 @@ from typing import Any
 import click
 
 from .scenarios import ScenarioError, builtin_names, load, run_cases, summarize
+from .scenarios.conditioning import AMPLIFICATION_LIMIT, conditioning
 from .sim import SimulationDivergedError
 
 __all__ = ["main"]
@@ -128,6 +129,13 @@ def show_command(name: str) -> None:
     help="Override a scenario field (dotted key), e.g. controller.k_i=0.2.",
 )
 @click.option("--plot/--no-plot", default=True, help="Write figure.png (default: yes).")
+@click.option(
+    "--check-conditioning",
+    "check",
+    is_flag=True,
+    help="Run again with the stiffness and setpoint changed by 1e-12 relative; report how "
+    "far the force moves (exit 1 if the result depends on rounding).",
+)
 @_logs("Show the run in a Rerun viewer (live), or write run.rrd (save). Extra: view.")
 @_user_errors
 def run_command(
@@ -135,6 +143,7 @@ def run_command(
     out: Path,
     overrides: tuple[str, ...],
     plot: bool,
+    check: bool,
     mcap: bool,
     view: str | None,
 ) -> None:
@@ -150,6 +159,13 @@ def run_command(
     key = loaded.sweep[0] if loaded.sweep else None
     write_cases(folder, cases, key)
     summary = summarize(loaded, cases)
+    checks = [conditioning(c.scenario, base=c.result) for c in cases] if check else []
+    if checks:
+        if key is None:
+            summary["conditioning"] = checks[0]
+        else:
+            for entry, checked in zip(summary["cases"], checks, strict=True):
+                entry["conditioning"] = checked
     write_json(folder / "summary.json", summary)
     if mcap:
         from .report.mcap_log import write_mcap
@@ -180,8 +196,26 @@ def run_command(
     for case, v in zip(cases, verdicts, strict=True):
         label = "" if key is None else f"{key} = {case.value}: "
         click.echo(f"verdict: {label}{_verdict_line(v)}")
-    if not all(v["ok"] for v in verdicts):
+    for case, c in zip(cases, checks, strict=False):
+        label = "" if key is None else f"{key} = {case.value}: "
+        click.echo(f"conditioning: {label}{_conditioning_line(c, loaded.units)}")
+    if not all(v["ok"] for v in verdicts) or not all(c["well_conditioned"] for c in checks):
         sys.exit(1)
+
+
+def _conditioning_line(c: dict[str, Any], units: str) -> str:
+    """One line for a conditioning check."""
+    force = units.split(",")[-1].strip() or "force units"
+    judged = (
+        "well-conditioned"
+        if c["well_conditioned"]
+        else f"ILL-CONDITIONED (above {AMPLIFICATION_LIMIT:g}: the result depends on rounding)"
+    )
+    return (
+        f"a {c['perturbation']:g} relative change of the stiffness and setpoint moves F by at "
+        f"most {c['max_dF']:.3g} {force} (t = {c['t']:.4g} s), {c['amplification']:.3g} times "
+        f"the change: {judged}"
+    )
 
 
 def _viewer(live: bool) -> bool:
@@ -291,7 +325,7 @@ def robot_command(
     if stream is not None:
         stream.close(result.meta["faults"])
     write_atomic(folder / "timeseries.csv", result.to_csv)
-    summary = result.summary() | {"dry_run": dry_run, "host": host}
+    summary: dict[str, Any] = result.summary() | {"dry_run": dry_run, "host": host}
     force = result.columns["phase"] == 2
     if force.sum() > 1:  # the verdict judges the force phase, not the approach or retract
         pressed = Result({k: v[force] for k, v in result.columns.items()}, result.meta)

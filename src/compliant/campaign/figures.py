@@ -12,6 +12,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
 
+from ..report import anatomy
 from ..report.labels import axis_label, quantity
 
 __all__ = ["plot_metrics", "plot_stability_map"]
@@ -121,7 +122,7 @@ def plot_metrics(
     more = max(0, -(-len(series) // 3) - 2)  # legend rows beyond two
     fig.set_figheight(7.0 + 0.18 * more)
     fig.tight_layout(rect=(0, (0.49 + 0.25 * more) / (7.0 + 0.18 * more), 1, 1))
-    fig.savefig(path, dpi=110, metadata={"Software": None})
+    anatomy.save(fig, path, dpi=110)
     plt.close(fig)
     return Path(path)
 
@@ -154,6 +155,6 @@ def plot_stability_map(
     ax.set_title(f"{title} (green: stable, red: unstable)", fontsize=10)
     ax.grid(True, axis="x", which="both", alpha=0.3)
     fig.tight_layout()
-    fig.savefig(path, dpi=110, metadata={"Software": None})
+    anatomy.save(fig, path, dpi=110)
     plt.close(fig)
     return Path(path)

@@ -139,6 +139,7 @@ class SupervisorState:
     steps: int = 0  # samples seen
     x_f: float = 0.0  # the command last output
     rate: float = 0.0  # its rate over the last sample
+    command: float = math.nan  # the compensator's last command (NaN: not stepped last sample)
     last_F: float | None = None  # last good measurement
     last_counter: int | None = None
     dropped: int = 0  # dropped or stale samples in a row
@@ -158,6 +159,7 @@ class SupervisorState:
         return cls(
             x_f=np.zeros(n),  # type: ignore[arg-type]
             rate=np.zeros(n),  # type: ignore[arg-type]
+            command=np.full(n, np.nan),  # type: ignore[arg-type]
             last_F=np.full(n, np.nan),  # type: ignore[arg-type]
             last_counter=np.full(n, -1),  # type: ignore[arg-type]
             dropped=np.zeros(n, dtype=np.int64),  # type: ignore[arg-type]
@@ -171,53 +173,113 @@ class SupervisorState:
 
 #: The fields of :meth:`SupervisorState.of_loops` that change from sample to sample.
 LOOP_STATE = (
-    *("x_f", "rate", "last_F", "last_counter", "dropped"),
+    *("x_f", "rate", "command", "last_F", "last_counter", "dropped"),
     *("faulted", "kind", "since", "bias", "began"),
 )
 
 
 def limit_command(
-    target: Any, x: Any, v: Any, dt: float, x_max: float, v_max: float, a_max: float
+    target: Any,
+    x: Any,
+    v: Any,
+    dt: float,
+    x_max: float,
+    v_max: float,
+    a_max: float,
+    target_rate: Any,
 ) -> tuple[Any, Any]:
     """The next ``(x, v)`` toward ``target`` within ``|x| <= x_max``, ``|v| <= v_max`` and
-    ``|dv| <= a_max dt`` per sample, braking so that the magnitude bound is reached at rest.
+    ``|dv| <= a_max dt`` per sample, braking so that the magnitude bound is reached at rest
+    and the target is met without overshoot.
 
-    The braking speed ``v`` solves ``d = v dt + v^2/(2 a) + v dt``: this sample's travel plus
-    a bound on the distance the sampled deceleration ``a`` still needs, so that braking
-    from any admitted speed stays feasible at every later sample. Where the bounds
-    conflict (a command already too fast when the limits were set), the acceleration limit
-    wins. A ``target`` that already satisfies every limit is returned exactly. Floats, or
-    arrays of loops (``target``, ``x``, ``v``) under the same limits.
+    A ``target`` reachable this sample within every limit, at a speed from which the
+    target's own (``target_rate``) is one sample's acceleration away, is returned exactly:
+    a command that moves within the limits comes out bit-identical. One that is not is
+    chased: the speed is the target's own (``target_rate``, what the target is
+    doing: the law's rate, 0 for a command that holds, the speed of a retract) plus the
+    closing speed from which the sampled deceleration ``a`` still meets it, clipped to the
+    limits (a target faster than the rate limit is met at that limit). The closing speed
+    ``w`` at the gap ``d`` (to where the target was a sample
+    ago, ``target - target_rate dt``: the same instant as ``x``) solves
+    ``d = w dt + w^2/(2 a) + w dt``: this sample's travel plus a bound on the distance
+    braking still needs, so that it stays feasible at every later sample (the magnitude
+    bound is braked for by the same rule). Near the target, ``w`` is about
+    ``d / (2 dt)``: the gap halves in a sample, and the next sample lands on the target
+    within the limits. A limiter that
+    jumped at the target at full speed instead overshot it and hunted at full
+    acceleration around a moving one (bang-bang, chattering, and a command whose value
+    depended on the CPU's rounding).
+
+    Where the bounds conflict (a command already too fast when the limits were set), the
+    acceleration limit wins. Floats, or arrays of loops (``target``, ``x``, ``v``,
+    ``target_rate``) under the same limits.
     """
     if isinstance(target, float) and isinstance(x, float) and isinstance(v, float):
         minimum, maximum, sqrt = min, max, math.sqrt  # one loop: Python's own, the fastest
+        sign = math.copysign
     else:
         xp = namespace(target, x, v)
-        minimum, maximum, sqrt = xp.minimum, xp.maximum, xp.sqrt
+        minimum, maximum, sqrt, sign = xp.minimum, xp.maximum, xp.sqrt, xp.copysign
     v_raw = (target - x) / dt
     lo, hi = maximum(-v_max, v - a_max * dt), minimum(v_max, v + a_max * dt)
-    if math.isfinite(a_max) and math.isfinite(x_max):
+    braking = math.isfinite(a_max)
+    if braking:
         ad = 2.0 * a_max * dt
-        hi = minimum(hi, sqrt(ad * ad + 2.0 * a_max * maximum(0.0, x_max - x)) - ad)
-        lo = maximum(lo, ad - sqrt(ad * ad + 2.0 * a_max * maximum(0.0, x_max + x)))
+        if math.isfinite(x_max):
+            hi = minimum(hi, sqrt(ad * ad + 2.0 * a_max * maximum(0.0, x_max - x)) - ad)
+            lo = maximum(lo, ad - sqrt(ad * ad + 2.0 * a_max * maximum(0.0, x_max + x)))
     inside = (abs(target) <= x_max) & (lo <= v_raw) & (v_raw <= hi)
+    inside = inside & (abs(v_raw - target_rate) <= a_max * dt)  # and it can stay on it
     if inside is True:
         return target, v_raw
-    v_new = minimum(maximum(v_raw, lo), hi)
+    if braking:  # chase: the target's own rate plus the speed that closes on it at rest
+        gap = target - target_rate * dt - x  # to where the target was a sample ago
+        closing = sqrt(ad * ad + 2.0 * a_max * abs(gap)) - ad
+        v_aim = minimum(maximum(target_rate, -v_max), v_max) + sign(closing, gap)
+    else:
+        v_aim = v_raw
+    v_new = minimum(maximum(v_aim, lo), hi)
     v_new = minimum(maximum(v_new, v - a_max * dt), v + a_max * dt)  # a conflict: acceleration wins
     x_new = minimum(maximum(x + v_new * dt, -x_max), x_max)
     return select(inside, target, x_new), select(inside, v_raw, (x_new - x) / dt)
 
 
-#: A command limited by less than this fraction of itself is rounding, not saturation.
-SATURATED = 1e-9
+#: The samples of travel at the limits a command may lag its target by and still integrate.
+WINDUP_SAMPLES = 20
 
 
-def saturated(x_f: Any, target: Any) -> Any:
-    """Whether the limits changed the command (anti-windup holds the integrals then): by
-    more than ``SATURATED`` of it, so that a target on a limit, which rounding may put on
-    either side, decides the same way in any arithmetic."""
-    return abs(x_f - target) > SATURATED * abs(target)
+def integration(x_f: Any, target: Any, lag: float) -> Any:
+    """How much of a sample's integration to keep (anti-windup), from 1 to 0 as the
+    limited command ``x_f`` falls behind ``target`` by 0 to ``lag``: graded, so that a
+    command at the edge of a limit is not switched between integrating and holding from
+    one sample to the next (which made the law's command jump by its integral's step,
+    and the limiter hunt it at full acceleration)."""
+    kept = 1.0 - abs(target - x_f) / lag
+    return max(0.0, kept) if isinstance(kept, float) else namespace(kept).maximum(0.0, kept)
+
+
+def windup_lag(params: SupervisorParams, dt: float) -> float:
+    """The lag behind its target at which a limited command stops integrating: what the
+    rate limit travels in ``WINDUP_SAMPLES`` samples (``rate_max`` times their time), else
+    what the acceleration limit travels in them from rest, else rounding at the
+    magnitude limit (``1e-9 x_f_max``).
+
+    Why so many samples: where the share falls from 1 to 0 over a lag ``d``, a sample's
+    integration that moves the law's command by ``s`` feeds back on the next sample's lag
+    with the gain ``s / d``: held at the rate limit the lag then changes as
+    ``d' = d (1 - s/d)``, chased as ``d' = d (1/2 - s/d)``, and the command hunts at full
+    acceleration unless ``s < 1.5 d``. Over 20 samples that leaves the law's integration a
+    rate of 30 times the rate limit; the windup it tolerates is 20 samples of travel
+    (20 ms at 1 kHz)."""
+    window = WINDUP_SAMPLES * dt
+    for scale in (
+        params.rate_max * window,
+        0.5 * params.accel_max * window * window,
+        1e-9 * params.x_f_max,
+    ):
+        if math.isfinite(scale):
+            return scale
+    return math.inf  # nothing limits: the command is its target
 
 
 class Supervisor(Wrapper):
@@ -249,6 +311,7 @@ class Supervisor(Wrapper):
                     f"Supervisor: {type(compensator).__name__} adapts nothing by integration"
                 )
         self._held = (*compensator.integrals, *(b[0] for b in params.gain_bounds))
+        self._lag = windup_lag(params, self.dt)
         self.supervision = SupervisorState()
         self._old: Compensator | None = None  # the compensator before a retune, for one sample
         self._blend_samples = 1
@@ -361,7 +424,8 @@ class Supervisor(Wrapper):
         if not isinstance(F, float) and (isinstance(F, np.ndarray) or traced(F)):
             return self._step_loops(inputs, counter)
         s, p = self.supervision, self.sup
-        target, frozen = s.x_f, None
+        target, frozen, target_rate = s.x_f, None, 0.0
+        command: float | None = None
         if not s.faulted:
             F = self._measurement(inputs[self._F_index], counter)
             others = [v for i, v in enumerate(inputs) if i != self._F_index]
@@ -375,6 +439,7 @@ class Supervisor(Wrapper):
                 if self.mode == "admittance" and p.contact_force > 0 and abs(F) <= p.contact_force:
                     if math.isfinite(p.approach_speed):  # out of contact: a defined approach
                         target = s.x_f + p.approach_speed * self.dt
+                        target_rate = p.approach_speed
                 else:
                     frozen = self.inner.snapshot(self._held)
                     args = list(inputs)
@@ -385,18 +450,24 @@ class Supervisor(Wrapper):
                         frozen = None
                     else:
                         target = command
+                        if s.command == s.command:  # stepped last sample too: its rate
+                            target_rate = (command - s.command) / self.dt
+        s.command = math.nan if command is None else command
         if s.faulted and p.stop == "retract":
-            target = s.x_f + self._retract * p.retract_speed * self.dt
+            target_rate = self._retract * p.retract_speed
+            target = s.x_f + target_rate * self.dt
         s.x_f, s.rate = limit_command(
-            target, s.x_f, s.rate, self.dt, p.x_f_max, p.rate_max, p.accel_max
+            target, s.x_f, s.rate, self.dt, p.x_f_max, p.rate_max, p.accel_max, target_rate
         )
         outward = frozen is not None and any(
             (value > hi and value > frozen[name]) or (value < lo and value < frozen[name])
             for name, lo, hi in p.gain_bounds
             for value in (getattr(self.inner.state, name),)
         )
-        if frozen and (saturated(s.x_f, target) or outward):  # anti-windup, projection: hold
-            self.inner.restore(frozen)
+        if frozen:  # anti-windup (graded with the lag), projection on the bounds (whole)
+            kept = 0.0 if outward else integration(s.x_f, target, self._lag)
+            if kept < 1.0:
+                self.inner.restore(_integrated(frozen, self.inner.snapshot(self._held), kept))
         s.steps += 1
         return s.x_f
 
@@ -484,21 +555,46 @@ class Supervisor(Wrapper):
         s.since = xp.where(now, s.steps, s.since)
         s.faulted = s.faulted | now
         target = xp.where(kept, command, s.x_f)
+        followed = kept & ~xp.isnan(s.command)  # stepped last sample too: the law's rate
+        target_rate = xp.where(followed, (command - s.command) / self.dt, 0.0)
+        s.command = xp.where(kept, command, xp.nan)
         if approach and math.isfinite(p.approach_speed):  # out of contact: toward the surface
             target = xp.where(away, s.x_f + p.approach_speed * self.dt, target)
+            target_rate = xp.where(away, p.approach_speed, target_rate)
         if p.stop == "retract":
-            target = xp.where(s.faulted, s.x_f + self._retract * p.retract_speed * self.dt, target)
+            retract = self._retract * p.retract_speed
+            target = xp.where(s.faulted, s.x_f + retract * self.dt, target)
+            target_rate = xp.where(s.faulted, retract, target_rate)
         s.x_f, s.rate = limit_command(
-            target, s.x_f, s.rate, self.dt, p.x_f_max, p.rate_max, p.accel_max
+            target, s.x_f, s.rate, self.dt, p.x_f_max, p.rate_max, p.accel_max, target_rate
         )
-        hold = saturated(s.x_f, target)  # anti-windup, and projection on the gains' bounds:
+        outward = xp.zeros_like(kept)  # projection on the gains' bounds: hold whole
         for name, lo, hi in p.gain_bounds:
             value, old = after[name], before[name]
-            hold = hold | ((value > hi) & (value > old)) | ((value < lo) & (value < old))
-        hold = kept & hold
-        law.restore({n: xp.where(hold, before[n], getattr(law.state, n)) for n in self._held})
+            outward = outward | ((value > hi) & (value > old)) | ((value < lo) & (value < old))
+        share = xp.where(outward, 0.0, integration(s.x_f, target, self._lag))  # anti-windup
+        share = xp.where(kept, share, 1.0)
+        law.restore(_integrated(before, law.snapshot(self._held), share))
         s.steps += 1
         return s.x_f
+
+
+def _integrated(before: dict[str, Any], after: dict[str, Any], share: Any) -> dict[str, Any]:
+    """The state fields integrated by ``share`` (0 to 1) of a sample's step from ``before``
+    to ``after``: ``before`` at 0, ``after`` itself at 1."""
+    if isinstance(share, float):
+        if share <= 0.0:
+            return before
+        return {n: before[n] + share * (after[n] - before[n]) for n in after}
+    xp = namespace(share)
+    return {
+        n: xp.where(
+            share >= 1.0,
+            after[n],
+            xp.where(share <= 0.0, before[n], before[n] + share * (after[n] - before[n])),
+        )
+        for n in after
+    }
 
 
 def _copies(xp: Any, values: dict[str, Any], shape: tuple[int, ...]) -> dict[str, Any]:

@@ -15,6 +15,7 @@ import numpy as np
 
 from ..models import MM_PER_IN
 from ..sim import Result
+from . import anatomy
 from .labels import axis_label, signal_label
 from .labels import title as wrap
 
@@ -63,7 +64,7 @@ def _save(fig: Any, path: str | Path) -> Path:
     """Write the figure with nothing clipped (titles and legends outside included)."""
     path = Path(path)
     fig.tight_layout()
-    fig.savefig(path, dpi=120, bbox_inches="tight", metadata={"Software": None})
+    anatomy.save(fig, path, dpi=120, bbox_inches="tight")
     plt.close(fig)
     return path
 

@@ -33,6 +33,7 @@ from typing import Any, Protocol
 import numpy as np
 
 from ..control.stage import ControlStage
+from ..sim.loop import run_info
 from ..sim.result import Result
 from ..sim.schedule import setpoint_at
 
@@ -220,10 +221,7 @@ def _result(rows, logged, stage, faults, ending, contact, bias, late_period) -> 
         "wall_period_max_ms": float(np.max(wall) * 1e3) if len(wall) else math.nan,
     }
     meta = {
-        "controller": type(stage.law).__name__,
-        "mode": stage.mode,
-        "dt": stage.dt,
-        "adapted_gains": list(stage.gains),
+        **run_info(stage),
         "faults": faults,
         "timing": timing,
         "ending": ending,

@@ -65,10 +65,12 @@ def add_target_columns(
 
 def run_info(stage: ControlStage) -> dict[str, Any]:
     """The metadata every run records about its control stage."""
+    accel_max = math.inf if stage.supervisor is None else stage.supervisor.sup.accel_max
     return {
         "controller": type(stage.law).__name__,
         "mode": stage.mode,
         "dt": stage.dt,
+        "accel_max": accel_max if math.isfinite(accel_max) else None,
         "adapted_gains": list(stage.gains),
         "faults": [
             {"sample": f.sample, "t": f.sample * stage.dt, "kind": f.kind, "detail": f.detail}

@@ -10,7 +10,15 @@ import numpy as np
 
 from .._numeric import namespace
 
-__all__ = ["SANITY_CRITERION", "STABILITY_CRITERION", "Streaming", "judge", "metrics", "verdict"]
+__all__ = [
+    "SANITY_CRITERION",
+    "STABILITY_CRITERION",
+    "Streaming",
+    "chatter",
+    "judge",
+    "metrics",
+    "verdict",
+]
 
 STABILITY_CRITERION = (
     "unstable if a signal is non-finite, if |F| exceeds 10 times the largest target, if the "
@@ -49,6 +57,26 @@ def judge(F: np.ndarray, F_target: np.ndarray, *, contact: bool = True) -> bool 
     centred = error[tail] - np.mean(error[tail])
     crossings = int(np.count_nonzero(np.diff(np.signbit(centred))))
     return False if crossings >= 3 else None
+
+
+#: The window over which :func:`chatter` counts (s).
+CHATTER_WINDOW = 0.1
+
+
+def chatter(x_f: np.ndarray, dt: float, accel_max: float) -> float:
+    """The command's bang-bang: in the worst ``CHATTER_WINDOW`` of the run, the fraction of
+    samples where the acceleration of ``x_f`` (its second difference over ``dt^2``) is at
+    its limit (within 5 % of ``accel_max``) and of the other sign than at the sample
+    before. 0 for a command that never works its acceleration limit back and forth (a
+    time-optimal move, full on then full off, counts once)."""
+    a = np.diff(np.asarray(x_f, dtype=float), 2) / (dt * dt)
+    if len(a) < 2 or not math.isfinite(accel_max):
+        return 0.0
+    flips = (np.abs(a[1:]) >= 0.95 * accel_max) & (np.signbit(a[1:]) != np.signbit(a[:-1]))
+    flips &= a[:-1] != 0.0
+    width = min(len(flips), max(1, round(CHATTER_WINDOW / dt)))
+    counts = np.convolve(flips.astype(float), np.ones(width), mode="valid")
+    return float(np.max(counts) / width)
 
 
 def metrics(

@@ -8,7 +8,7 @@ from typing import Any
 
 import numpy as np
 
-from .metrics import verdict
+from .metrics import chatter, verdict
 
 __all__ = ["Result"]
 
@@ -87,6 +87,9 @@ class Result:
             rms_error_second_half=float(np.sqrt(np.mean(error[second_half] ** 2))),
             max_abs_error_second_half=float(np.max(np.abs(error[second_half]))),
         )
+        if self.meta.get("accel_max") is not None:  # the supervised command's bang-bang
+            dt = float(self.meta.get("dt", t[1] - t[0]))
+            out["chatter"] = chatter(c["x_f"], dt, self.meta["accel_max"])
         if "e_m" in c:  # adaptive PID: how closely e follows its reference model (17)
             out["rms_e_minus_e_m"] = float(np.sqrt(np.mean((c["e"] - c["e_m"]) ** 2)))
         gains = {
