@@ -67,6 +67,19 @@ def test_an_old_run_folder_converts_to_mcap(tmp_path):
     assert "summary" in metadata
 
 
+@pytest.mark.parametrize("text", ["[1, 2]", "{not json", "\"a string\""])
+def test_a_summary_that_is_not_a_runs_is_refused_in_one_line(tmp_path, text):
+    """A summary.json that is no JSON object (a list, broken JSON, a string) is refused
+    naming the file, exit 2, and no run.mcap is written (was: a TypeError's traceback)."""
+    invoke("run", "paper-6.1", "--out", tmp_path, "--no-plot", "--set", "duration=0.2")
+    (tmp_path / "summary.json").write_text(text)
+    result = CliRunner().invoke(cli, ["convert", str(tmp_path), "--to", "mcap"])
+    assert result.exit_code == 2, result.output
+    lines = result.output.strip().splitlines()
+    assert len(lines) == 1 and "summary.json: not a run's summary" in lines[0], result.output
+    assert not (tmp_path / "run.mcap").exists()
+
+
 def test_view_save_writes_an_rrd_whose_force_equals_the_csv(tmp_path, monkeypatch, rrd_scalars):
     pytest.importorskip("rerun", reason="the optional extra 'view' (rerun-sdk) is not installed")
     monkeypatch.delenv("DISPLAY", raising=False)

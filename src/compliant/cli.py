@@ -497,13 +497,24 @@ def convert_command(folder: Path, to: str) -> None:
     csv, summary_path = folder / "timeseries.csv", folder / "summary.json"
     if not csv.is_file():
         raise ValueError(f"{folder}: no timeseries.csv (a folder that compliant run wrote)")
-    summary = json.loads(summary_path.read_text()) if summary_path.is_file() else {}
+    summary = _summary_of(summary_path) if summary_path.is_file() else {}
     if "sweep" in summary:
         raise ValueError(f"{folder}: a sweep; run it again with --mcap for one file a case")
     result = Result.read_csv(csv)
     result.meta.update(summary)
     write_atomic(folder / "run.mcap", functools.partial(write_mcap, result=result, summary=summary))
     click.echo(f"wrote {folder}/run.mcap")
+
+
+def _summary_of(path: Path) -> dict[str, Any]:
+    """A run's summary.json, or a one-line refusal naming the file."""
+    try:
+        summary = json.loads(path.read_text())
+    except (ValueError, UnicodeDecodeError):
+        summary = None
+    if not isinstance(summary, dict):
+        raise ValueError(f"{path}: not a run's summary (a JSON object that compliant run wrote)")
+    return summary
 
 
 @cli.command("reproduce")
