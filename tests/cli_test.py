@@ -206,7 +206,7 @@ def test_identify_reads_a_run_and_designs(tmp_path):
 @pytest.mark.parametrize(
     ("args", "message"),
     [
-        (["analyze", "paper-6.1", "--period", "-1"], "period must be finite and > 0"),
+        (["analyze", "paper-6.1", "--period", "-1"], "--period: -1.0 s; at least 1e-09 s"),
         (["analyze", "paper-6.1", "--period", "abc"], "'abc' is not a valid float"),
         (
             [

@@ -2,6 +2,7 @@
 
 import json
 import math
+import sys
 
 import numpy as np
 import pytest
@@ -392,6 +393,121 @@ HOSTILE_CLI = [
         "units",
     ),
     ("closed-loop identify", lambda p: ["identify", _closed_loop_csv(p)], "closed-loop run"),
+    # issue 28, each a traceback, a hang or a silent acceptance before
+    (
+        "duration 1e300, dt 1e-10",
+        lambda p: [
+            "run",
+            "paper-6.1",
+            "--out",
+            p / "o",
+            "--set",
+            "duration=1e300",
+            "--set",
+            "dt=1e-10",
+        ],
+        "samples: more than a run can hold",
+    ),
+    (
+        "campaign duration 1e308",
+        lambda p: [
+            "campaign",
+            _file(
+                p, "c.toml", CAMPAIGN.replace("duration = 1.0", "duration = 1e308").format(extra="")
+            ),
+            "--out",
+            p / "o",
+        ],
+        "samples: more than a run can hold",
+    ),
+    (
+        "campaign axis named run",
+        lambda p: [
+            "campaign",
+            _file(p, "c.toml", CAMPAIGN.replace('"environment.k_en"', "run").format(extra="")),
+            "--out",
+            p / "o",
+        ],
+        "axes.run: run and controller name the results' own columns",
+    ),
+    (
+        "campaign axis named controller",
+        lambda p: [
+            "campaign",
+            _file(
+                p, "c.toml", CAMPAIGN.replace('"environment.k_en"', "controller").format(extra="")
+            ),
+            "--out",
+            p / "o",
+        ],
+        "axes.controller: run and controller",
+    ),
+    (
+        "campaign of 1e12 random draws",
+        lambda p: [
+            "campaign",
+            _file(
+                p,
+                "c.toml",
+                CAMPAIGN.format(extra="[design]\nkind = 'random'\nsamples = 1000000000000"),
+            ),
+            "--out",
+            p / "o",
+        ],
+        "design.samples: 1,000,000,000,000 draws: more than a campaign holds",
+    ),
+    (
+        "campaign grid of 1e15 points",
+        lambda p: [
+            "campaign",
+            _file(
+                p,
+                "c.toml",
+                CAMPAIGN.replace("values = [100.0]", "log = [1.0, 1e5, 1000000000000000]").format(
+                    extra=""
+                ),
+            ),
+            "--out",
+            p / "o",
+        ],
+        "1,000,000,000,000,000 values: more than a campaign holds",
+    ),
+    (
+        "drops without a supervisor",
+        lambda p: ["run", "paper-6.1", "--out", p / "o", "--set", "faults={drop_rate=0.01}"],
+        "dropped samples need a [supervisor]",
+    ),
+    (
+        "a NaN sample before the run",
+        lambda p: ["run", "fault-nonfinite", "--out", p / "o", "--set", "faults.nonfinite=[-1.0]"],
+        "faults.nonfinite: t = -1.0 s is outside the run",
+    ),
+    (
+        "a NaN sample after the run",
+        lambda p: ["run", "fault-nonfinite", "--out", p / "o", "--set", "faults.nonfinite=[99.0]"],
+        "outside the run",
+    ),
+    (
+        "a delay of 1e8 samples",
+        lambda p: ["run", "fault-dropout", "--out", p / "o", "--set", "faults.delay=100000000"],
+        "faults.delay: 100000000 samples, longer than the run",
+    ),
+    (
+        "a jitter of 1e6 samples",
+        lambda p: ["run", "fault-dropout", "--out", p / "o", "--set", "faults.jitter=1000000"],
+        "faults.jitter",
+    ),
+    (
+        "analyze --delay 1000",
+        lambda p: ["analyze", "paper-6.1", "--delay", "1000"],
+        "delay: at most 100",
+    ),
+    (
+        "analyze --period 1e-300",
+        lambda p: ["analyze", "paper-6.1", "--period", "1e-300"],
+        "--period",
+    ),
+    ("analyze --period 1e-15", lambda p: ["analyze", "paper-6.1", "--period", "1e-15"], "--period"),
 ]
 
 
@@ -417,6 +533,19 @@ def test_bad_input_exits_2_with_one_line_naming_it(tmp_path, capsys, args, messa
     assert exit_.value.code == 2, stderr[-2000:]
     assert len(lines) == 1 and message in lines[0], stderr[-2000:]
     assert not (tmp_path / "o").exists()  # nothing half-made
+
+
+def test_view_without_its_extra_is_refused_before_the_run(tmp_path, capsys, monkeypatch):
+    """Without rerun-sdk, --view is refused in one line before anything is simulated or
+    written (it simulated and wrote the whole run first)."""
+    from compliant.cli import main
+
+    monkeypatch.setitem(sys.modules, "rerun", None)  # import rerun: ImportError
+    with pytest.raises(SystemExit) as exit_:
+        main(["run", "paper-6.1-arm", "--out", str(tmp_path / "o"), "--view"])
+    lines = capsys.readouterr().err.strip().splitlines()
+    assert exit_.value.code == 2 and len(lines) == 1 and "compliant[view]" in lines[0]
+    assert not (tmp_path / "o").exists()
 
 
 def test_a_server_that_is_not_a_scheduler_fails_within_seconds(monkeypatch):

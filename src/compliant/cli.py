@@ -152,6 +152,8 @@ def run_command(
     from .report.labels import describe
     from .report.outputs import prepare_out, write_atomic, write_cases, write_json
 
+    if view is not None:
+        _require_view()  # refused before the run, not after it
     loaded = load(scenario, overrides)
     prepare_out(out, create=False)  # a bad --out is refused before the run
     cases = run_cases(loaded)
@@ -218,13 +220,18 @@ def _conditioning_line(c: dict[str, Any], units: str) -> str:
     )
 
 
+def _require_view() -> None:
+    """Refuse ``--view`` in one line without the optional extra (before anything runs)."""
+    try:
+        import rerun  # noqa: F401
+    except ImportError:
+        raise ValueError("--view needs the optional extra: pip install 'compliant[view]'") from None
+
+
 def _viewer(live: bool) -> bool:
     """Whether a Rerun viewer opens (``live`` asked and a display here); else run.rrd is
     saved, said so. Refused in one line without the optional extra."""
-    try:
-        import rerun  # noqa: F401
-    except ImportError:  # pragma: no cover - the extra is absent
-        raise ValueError("--view needs the optional extra: pip install 'compliant[view]'") from None
+    _require_view()
     from .report.rerun_log import has_display
 
     if live and not has_display():
@@ -551,6 +558,10 @@ def reproduce_command(out: Path) -> None:
     console.print(f"figures and data in {out}/")
 
 
+#: The shortest period (s) the sampled analysis takes.
+MIN_PERIOD = 1e-9
+
+
 @cli.command("analyze")
 @click.argument("scenario")
 @click.option(
@@ -592,6 +603,11 @@ def analyze_command(
     from .analysis import linearise, stability_summary
     from .scenarios import analysis_subject
 
+    if period is not None and not (math.isfinite(period) and period >= MIN_PERIOD):
+        raise ValueError(
+            f"--period: {period!r} s; at least {MIN_PERIOD:g} s, where the sampled loop's "
+            f"poles still resolve from 1 (below it, the continuous limit is the answer)"
+        )
     loaded = load(scenario, overrides)
     params, axis, k_e = analysis_subject(loaded)
     T = loaded.dt if period is None else period

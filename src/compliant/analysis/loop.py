@@ -38,8 +38,10 @@ __all__ = [
 ]
 
 
-#: The most samples of delay the sampled loop's matrix is built for.
-MAX_DELAY = 2000
+#: The most samples of delay the sampled loop's matrix is built for: its stiffness limit
+#: bisects on the eigenvalues of a matrix of that order (100: 3.4 s for paper-6.1's,
+#: 1000: minutes).
+MAX_DELAY = 100
 
 
 def linearise(params: Any, axis: ServoAxisParams, k_e: float) -> Linearisation:
@@ -120,7 +122,8 @@ def sampled_loop_matrix(
         raise AnalysisError(f"delay must be an integer >= 0, got {delay!r}")
     if delay > MAX_DELAY:
         raise AnalysisError(
-            f"delay: at most {MAX_DELAY} samples (the loop's matrix grows with its square), "
+            f"delay: at most {MAX_DELAY} samples (the loop's matrix grows with it, and the "
+            f"limit's search with its cube), "
             f"got {delay}"
         )
     b_prime = axis.b if rigid else axis.b_prime(k_e)

@@ -100,6 +100,8 @@ def _axis_values(
     numbers = all(isinstance(v, int | float) and not isinstance(v, bool) for v in (lo, hi))
     if not (_integer(n) and n >= 1 and numbers and all(math.isfinite(v) for v in (lo, hi))):
         raise ScenarioError(f"axes.{key}.{kind}: lo, hi must be numbers and n an integer >= 1")
+    if design == "grid":
+        _check_size(n, f"axes.{key}.{kind}: {n:,} values")
     if kind == "log" and not (lo > 0 and hi > 0):
         raise ScenarioError(f"axes.{key}.log: the bounds must be > 0")
     if design == "grid":
@@ -108,6 +110,22 @@ def _axis_values(
     return (
         np.exp(np.log(lo) + u * (np.log(hi) - np.log(lo))) if kind == "log" else lo + u * (hi - lo)
     )
+
+
+#: The most points a campaign may have (100 times the million-run benchmark).
+MAX_POINTS = 10**8
+
+#: The columns of a campaign's table of runs and results that no axis may take.
+RESERVED = ("run", "controller")
+
+
+def _check_size(points: int, what: str) -> None:
+    """Refuse a design of more than ``MAX_POINTS`` points before anything is allocated."""
+    if points > MAX_POINTS:
+        raise ScenarioError(
+            f"{what}: more than a campaign holds ({MAX_POINTS:,} points); split it into "
+            f"campaigns or draw fewer"
+        )
 
 
 def _integer(value: Any) -> bool:
@@ -133,6 +151,8 @@ def load_campaign(name_or_path: str) -> Campaign:
     samples = design.get("samples", 0)
     if kind == "random" and not (_integer(samples) and samples >= 1):
         raise ScenarioError("design.samples: a random design needs an integer >= 1")
+    if kind == "random":
+        _check_size(samples, f"design.samples: {samples:,} draws")
     seed = design.get("seed", 0)
     if not (_integer(seed) and seed >= 0):
         raise ScenarioError(f"design.seed: expected an integer >= 0, got {show(seed)}")
@@ -140,8 +160,18 @@ def load_campaign(name_or_path: str) -> Campaign:
     axes = data.get("axes", {})
     if not isinstance(axes, dict) or not axes:
         raise ScenarioError("axes: a campaign needs at least one axis to vary")
+    for key in axes:
+        if key in RESERVED:
+            raise ScenarioError(
+                f"axes.{key}: {' and '.join(RESERVED)} name the results' own columns; an axis "
+                f"is a scenario field by its dotted key (environment.k_en, controller.k_i, ...)"
+            )
     values = {key: _axis_values(key, table, kind, samples, rng) for key, table in axes.items()}
     if kind == "grid":
+        _check_size(
+            math.prod(len(v) for v in values.values()),
+            f"axes: a grid of {' x '.join(f'{len(v):,}' for v in values.values())} points",
+        )
         mesh = np.meshgrid(*values.values(), indexing="ij")
         points = pd.DataFrame({key: m.ravel() for key, m in zip(values, mesh, strict=True)})
     else:

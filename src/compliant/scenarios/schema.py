@@ -181,6 +181,10 @@ class Scenario:
 
 
 _TOP_KEYS = {"name", "description", "units", "duration", "dt"}
+
+#: The most samples a run may have (duration / dt): beyond any memory, and what an
+#: integer count still holds exactly.
+MAX_SAMPLES = 1e15
 #: The unit systems a scenario's ``units`` may start with: length and time (then force).
 UNIT_SYSTEMS = ("in, s", "m, s")
 _SECTIONS = {
@@ -234,6 +238,11 @@ def validate(data: dict[str, Any], where: str) -> Scenario:
     dt = coerce(data["dt"], float, "dt")
     if not (math.isfinite(dt) and dt > 0 and math.isfinite(duration) and duration >= dt):
         raise ScenarioError(f"need dt > 0 and duration >= dt, got dt={dt!r}, duration={duration!r}")
+    if not duration / dt <= MAX_SAMPLES:
+        raise ScenarioError(
+            f"duration / dt = {duration / dt:.3g} samples: more than a run can hold "
+            f"({MAX_SAMPLES:.0e}); shorten the duration or lengthen dt"
+        )
     controller = dict(data["controller"]) if isinstance(data["controller"], dict) else None
     if controller is None or "type" not in controller:
         raise ScenarioError("controller: needs a 'type' (one of " + ", ".join(COMPENSATORS) + ")")
@@ -304,6 +313,8 @@ def validate(data: dict[str, Any], where: str) -> Scenario:
             f"units: the arm scenarios run in inch, second, pound-force ('in, s, lbf'), "
             f"got {units!r}: convert the scenario"
         )
+    faults = build_dataclass(FaultParams, data.get("faults", {}), "faults")
+    _check_faults(faults, duration, dt, supervisor)
     return Scenario(
         name=data.get("name", where),
         description=data.get("description", ""),
@@ -321,11 +332,35 @@ def validate(data: dict[str, Any], where: str) -> Scenario:
         target=target,
         proximity=proximity,
         supervisor=supervisor,
-        faults=build_dataclass(FaultParams, data.get("faults", {}), "faults"),
+        faults=faults,
         sweep=sweep,
         data=data,
         robot=_robot(data, units, supervisor, mode) if "robot" in data else None,
     )
+
+
+def _check_faults(faults: FaultParams, duration: float, dt: float, supervisor: Any) -> None:
+    """Refuse faults that the run cannot have: outside it, held back longer than it
+    lasts, or dropped samples with no supervisor to bridge them."""
+    samples = round(duration / dt) + 1
+    for name in ("delay", "jitter"):
+        value = getattr(faults, name)
+        if value >= samples:
+            raise ScenarioError(
+                f"faults.{name}: {value} samples, longer than the run ({samples} samples)"
+            )
+    times = [("nonfinite", t) for t in faults.nonfinite]
+    times += [("drop_windows", t) for w in faults.drop_windows for t in w]
+    times += [("bursts", t) for b in faults.bursts for t in b[:2]]
+    for name, t in times:
+        if not 0.0 <= t <= duration:
+            raise ScenarioError(
+                f"faults.{name}: t = {t!r} s is outside the run (0 to {duration} s)"
+            )
+    if supervisor is None and (faults.drop_rate > 0 or faults.drop_windows):
+        raise ScenarioError(
+            "faults: dropped samples need a [supervisor] to bridge them (its max_dropped)"
+        )
 
 
 #: What the robot simulators model of a scenario's ``[environment]``.
