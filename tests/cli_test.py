@@ -5,10 +5,12 @@ import json
 import subprocess
 import sys
 
+import numpy as np
 import pytest
 from click.testing import CliRunner
 
 from compliant.cli import cli
+from compliant.sim import Result
 
 
 def invoke(*args):
@@ -102,8 +104,11 @@ def test_out_that_is_a_file_is_refused_and_kept(tmp_path):
     assert target.read_text() == "keep me"
 
 
-def test_a_diverging_loop_is_reported_without_traceback(tmp_path):
-    # beta = -1: strong positive force feedback, the force grows without bound
+def test_a_diverging_loop_is_reported_without_traceback_and_kept(tmp_path):
+    """beta = -1: strong positive force feedback, the force grows without bound: exit 1,
+    one verdict line, and what the loop computed up to the divergence written with that
+    verdict (issue 28: nothing was written before; a run without a supervisor that
+    diverges, paper-6.2 with gamma1 = 1e90, too)."""
     result = invoke(
         "run",
         "paper-6.2",
@@ -120,8 +125,19 @@ def test_a_diverging_loop_is_reported_without_traceback(tmp_path):
         "duration=15",
     )
     assert result.exit_code == 1
-    assert result.output.startswith("error: the loop diverged at t =")
-    assert not (tmp_path / "timeseries.csv").exists()
+    assert "verdict: UNSTABLE, diverged: the loop diverged at t =" in result.output
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert summary["verdict"]["stable"] is False and not summary["verdict"]["ok"]
+    recorded = Result.read_csv(tmp_path / "timeseries.csv")
+    assert len(recorded.t) == summary["samples"] > 2 and np.all(np.isfinite(recorded["F"]))
+    t = float(summary["diverged"].split("t = ")[1].split(" s")[0])
+    assert recorded.t[-1] == pytest.approx(t - 0.001)  # every sample before it
+    out = tmp_path / "g"
+    result = CliRunner().invoke(
+        cli, ["run", "paper-6.2", "--out", str(out), "--set", "controller.gamma1=1e90"]
+    )
+    assert result.exit_code == 1 and (out / "timeseries.csv").is_file()
+    assert (out / "figure.png").is_file() and "diverged" in result.output
 
 
 def test_analyze_json_has_the_contract_keys():

@@ -24,9 +24,9 @@ def messages(path):
     return out, metadata
 
 
-def invoke(*args):
+def invoke(*args, code=0):
     result = CliRunner().invoke(cli, [str(a) for a in args])
-    assert result.exit_code == 0, result.output
+    assert result.exit_code == code, result.output
     return result
 
 
@@ -49,7 +49,7 @@ def test_a_run_writes_an_mcap_equal_to_its_csv(tmp_path, name):
 
 
 def test_supervisor_faults_are_events_at_their_time(tmp_path):
-    invoke("run", "fault-stiffness-jump", "--out", tmp_path, "--no-plot", "--mcap")
+    invoke("run", "fault-stiffness-jump", "--out", tmp_path, "--no-plot", "--mcap", code=1)
     topics, _ = messages(tmp_path / "run.mcap")
     summary = json.loads((tmp_path / "summary.json").read_text())
     faults = [m for _, m in topics["/faults"]]
@@ -67,7 +67,7 @@ def test_an_old_run_folder_converts_to_mcap(tmp_path):
     assert "summary" in metadata
 
 
-@pytest.mark.parametrize("text", ["[1, 2]", "{not json", "\"a string\""])
+@pytest.mark.parametrize("text", ["[1, 2]", "{not json", '"a string"'])
 def test_a_summary_that_is_not_a_runs_is_refused_in_one_line(tmp_path, text):
     """A summary.json that is no JSON object (a list, broken JSON, a string) is refused
     naming the file, exit 2, and no run.mcap is written (was: a TypeError's traceback)."""

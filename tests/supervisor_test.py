@@ -311,13 +311,15 @@ def test_fault_scenarios_record_faults_peak_force_and_rate(tmp_path, name):
     from compliant.cli import cli
 
     result = CliRunner().invoke(cli, ["run", name, "--out", str(tmp_path), "--no-plot"])
-    assert result.exit_code == 0, result.output
+    stopped = name in ("fault-stiffness-jump", "fault-nonfinite")
+    assert result.exit_code == (1 if stopped else 0), result.output  # stopped: not done
     import json
 
     summary = json.loads((tmp_path / "summary.json").read_text())
     assert isinstance(summary["faults"], list)
     assert summary["peak_force"] > 0 and 0 < summary["peak_x_f_rate"] <= 2.0 + 1e-9
-    assert bool(summary["faults"]) == (name in ("fault-stiffness-jump", "fault-nonfinite"))
+    assert bool(summary["faults"]) == stopped
+    assert summary["verdict"]["ok"] is not stopped
 
 
 def model_classes():

@@ -37,8 +37,9 @@ def test_every_builtin_run_has_a_verdict_and_passes_it(name):
         scenario = with_values(scenario, {key: values[0]})
     summary = run(scenario).summary()
     v = summary["verdict"]
-    assert summary["stable"] == v["stable"] and v["ok"] and v["sane"]
+    assert summary["stable"] == v["stable"] and v["sane"]
     assert v["faulted"] == (name in ("fault-stiffness-jump", "fault-nonfinite"))
+    assert v["ok"] == (not v["faulted"])  # stopped: not the task done as asked
     assert v["stable"] == (
         name != "fault-stiffness-jump"
     )  # unstable: why the supervisor stopped it
@@ -637,3 +638,169 @@ def test_a_figures_title_says_the_scenario_as_run():
 
     text = describe(load("paper-6.1", ["environment.k_en=50.0"]))
     assert "k_en = 50 lb/in" in text and "25 from 2.5 s" in text and "100" not in text
+
+
+def test_a_folder_holds_one_run_never_two_mixed(tmp_path):
+    """paper-6.1 with its figure and mcap, then paper-6.2 without either into the same
+    folder: the folder holds paper-6.2's run alone (paper-6.1's figure and run.mcap
+    stayed beside it before)."""
+    out = tmp_path / "m"
+    assert CliRunner().invoke(cli, ["run", "paper-6.1", "--out", str(out), "--mcap"]).exit_code == 0
+    assert {"figure.png", "run.mcap"} <= {p.name for p in out.iterdir()}
+    result = CliRunner().invoke(cli, ["run", "paper-6.2", "--out", str(out), "--no-plot"])
+    assert result.exit_code == 0, result.output
+    assert sorted(p.name for p in out.iterdir()) == ["summary.json", "timeseries.csv"]
+    assert json.loads((out / "summary.json").read_text())["scenario"] == "paper-6.2"
+
+
+def test_a_campaign_and_a_run_never_share_a_folder(tmp_path):
+    """A campaign over a run's folder, and a run over a campaign's, are refused in one line
+    before anything is computed; nothing of the other is touched (a campaign replaced the
+    run's summary.json before)."""
+    run_dir, campaign_dir = tmp_path / "r", tmp_path / "c"
+    CliRunner().invoke(cli, ["run", "paper-6.1", "--out", str(run_dir), "--no-plot"])
+    before = (run_dir / "summary.json").read_bytes()
+    spec = _file(tmp_path, "c.toml", CAMPAIGN.format(extra=""))
+    result = CliRunner().invoke(cli, ["campaign", str(spec), "--out", str(run_dir)])
+    assert result.exit_code == 2 and "holds a run's outputs" in result.output
+    assert (run_dir / "summary.json").read_bytes() == before
+    assert not (run_dir / "chunks").exists()
+    CliRunner().invoke(cli, ["campaign", str(spec), "--out", str(campaign_dir)])
+    listing = sorted(p.name for p in campaign_dir.iterdir())
+    result = CliRunner().invoke(cli, ["run", "paper-6.1", "--out", str(campaign_dir)])
+    assert result.exit_code == 2 and "holds a campaign's outputs" in result.output
+    assert sorted(p.name for p in campaign_dir.iterdir()) == listing
+
+
+def test_sweep_values_that_print_alike_get_a_file_each(tmp_path):
+    out = tmp_path / "s"
+    sweep = 'sweep={"controller.k_i"=[0.1, 0.1000001]}'
+    args = [
+        "run",
+        "paper-6.1",
+        "--out",
+        str(out),
+        "--mcap",
+        "--set",
+        sweep,
+        "--set",
+        "duration=1.0",
+    ]
+    assert CliRunner().invoke(cli, args).exit_code in (0, 1)
+    names = {p.name for p in out.iterdir()}
+    assert {"figure-k_i=0.1.png", "figure-k_i=0.1000001.png"} <= names
+    assert {"run-k_i=0.1.mcap", "run-k_i=0.1000001.mcap"} <= names
+
+
+def test_string_axes_draw_their_figures(tmp_path):
+    """A sweep over a string field, and a campaign whose axis is a string field, write
+    their figures (one tick a name) and exit as their verdicts say, not 2 ("Unknown format
+    code 'g'", "Data cannot be log-scaled")."""
+    sweep = "sweep={\"controller.alpha_form\"=['by-parts', 'integral']}"
+    out = tmp_path / "s"
+    result = CliRunner().invoke(cli, ["run", "paper-6.2", "--out", str(out), "--set", sweep])
+    assert result.exit_code == 0, result.output
+    assert {"figure-alpha_form=by-parts.png", "figure-alpha_form=integral.png"} <= {
+        p.name for p in out.iterdir()
+    }
+    text = CAMPAIGN.replace('"environment.k_en"', '"controller.alpha_form"')
+    text = text.replace("values = [100.0]", 'values = ["by-parts", "integral"]')
+    text = text.replace("paper-6.1", "paper-6.2").replace('name = "pi"', 'name = "mrac"')
+    spec = _file(tmp_path, "s.toml", text.format(extra=""))
+    result = CliRunner().invoke(cli, ["campaign", str(spec), "--out", str(tmp_path / "c")])
+    assert result.exit_code == 0, result.output
+    from compliant.report import anatomy
+
+    drawn = anatomy.read(tmp_path / "c" / "stability.png")
+    assert drawn["axes"][0]["xscale"] == "linear" and drawn["axes"][0]["markers"]
+
+
+def test_more_workers_than_cores_are_capped_and_said(tmp_path):
+    """--workers 64 on this machine: one worker a core, said in one line (64 processes
+    pinned onto 2 cores ran a 15 s campaign past 120 s)."""
+    import os
+
+    spec = _file(tmp_path, "c.toml", CAMPAIGN.format(extra=""))
+    args = ["campaign", str(spec), "--out", str(tmp_path / "o"), "--workers", "64"]
+    result = CliRunner().invoke(cli, args)
+    assert result.exit_code == 0, result.output
+    cores = os.cpu_count() or 1
+    assert f"--workers 64: this machine has {cores} cores; using {cores}" in result.output
+
+
+def test_compare_draws_each_case_of_a_sweep_in_newtons(tmp_path):
+    """A sweep folder: one curve a case, in N from its lbf (it joined the cases into one
+    line and drew lbf as N before)."""
+    from compliant.report import anatomy
+
+    out = tmp_path / "s"
+    sweep = 'sweep={"controller.k_i"=[0.05, 0.1]}'
+    CliRunner().invoke(cli, ["run", "paper-6.1", "--out", str(out), "--no-plot", "--set", sweep])
+    result = CliRunner().invoke(cli, ["compare", str(out), "--out", str(tmp_path / "c.png")])
+    assert result.exit_code == 0, result.output
+    lines = anatomy.read(tmp_path / "c.png")["axes"][0]["lines"]
+    forces = [line for line in lines if line["label"].endswith(": F")]
+    assert [line["label"] for line in forces] == ["s, k_i = 0.05: F", "s, k_i = 0.1: F"]
+    assert all(line["points"] == 5001 for line in forces)
+    target = next(line for line in lines if line["label"].endswith(": target"))
+    assert target["y"][1] == pytest.approx(10.0 * 4.4482216, rel=1e-6)  # 10 lbf in N
+
+
+def test_a_campaign_not_on_a_terminal_says_how_far_it_is(tmp_path, monkeypatch):
+    """Not on a terminal (a log, CI), a campaign writes a line of progress every few
+    seconds (nothing was shown before; here every chunk, the interval set to 0)."""
+    import compliant.cli
+
+    monkeypatch.setattr(compliant.cli, "PROGRESS_SECONDS", 0.0)
+    text = CAMPAIGN.replace("values = [100.0]", "values = [100.0, 50.0]")
+    spec = _file(tmp_path, "c.toml", text.format(extra="chunk_size = 1"))
+    result = CliRunner().invoke(cli, ["campaign", str(spec), "--out", str(tmp_path / "o")])
+    assert result.exit_code == 0, result.output
+    assert "c: 1 of 2 chunks" in result.output and "c: 2 of 2 chunks" in result.output
+
+
+def test_a_value_bad_only_in_a_later_chunk_is_refused_before_any_runs(tmp_path):
+    text = CAMPAIGN.replace("values = [100.0]", "values = [100.0, 50.0, -1.0]")
+    spec = _file(tmp_path, "c.toml", text.format(extra="chunk_size = 1"))
+    result = CliRunner().invoke(cli, ["campaign", str(spec), "--out", str(tmp_path / "o")])
+    assert result.exit_code == 2 and "k_en" in result.output, result.output
+    assert not list((tmp_path / "o").glob("chunks/*.parquet"))  # no chunk ran
+
+
+def test_a_chunk_computed_under_other_xla_flags_is_not_reused(monkeypatch):
+    from compliant.campaign import chunks_of, load_campaign
+    from compliant.campaign.runner import chunk_identity
+
+    spec = load_campaign("paper-uniformity")
+    runs = next(iter(chunks_of(spec).values()))
+    base = spec.base(runs["controller"].iloc[0])
+    monkeypatch.delenv("XLA_FLAGS", raising=False)
+    default = chunk_identity(base, runs)
+    monkeypatch.setenv("XLA_FLAGS", "--xla_cpu_max_isa=AVX")
+    assert chunk_identity(base, runs) != default
+
+
+def test_a_campaign_controller_whose_scenario_sweeps_is_refused(tmp_path):
+    """A sweep in a controller's scenario (or its set) was dropped silently."""
+    sweep = 'set = ["sweep={{\\"controller.k_i\\"=[0.1, 0.2]}}"]'
+    text = CAMPAIGN.replace('scenario = "paper-6.1"', f'scenario = "paper-6.1"\n{sweep}')
+    spec = _file(tmp_path, "c.toml", text.format(extra=""))
+    result = CliRunner().invoke(cli, ["campaign", str(spec), "--out", str(tmp_path / "o")])
+    assert result.exit_code == 2 and "make the sweep an axis" in result.output, result.output
+
+
+def test_a_figure_that_fails_to_draw_is_said_and_the_run_is_kept(tmp_path, monkeypatch):
+    """A figure's failure (the program's, never the input's) is a one-line warning and
+    exit 1, the run's other files written, not exit 2 as a bad input."""
+    import compliant.report.figures
+
+    def broken(*args, **kwargs):
+        raise ValueError("Data cannot be log-scaled because all values are <= 0")
+
+    monkeypatch.setattr(compliant.report.figures, "plot_run", broken)
+    out = tmp_path / "r"
+    result = CliRunner().invoke(cli, ["run", "paper-6.1", "--out", str(out)])
+    assert result.exit_code == 1, result.output
+    assert "warning: figure.png not drawn (ValueError: Data cannot be log-scaled" in result.output
+    assert {"timeseries.csv", "summary.json"} <= {p.name for p in out.iterdir()}
+    assert not (out / "figure.png").exists()

@@ -9,7 +9,9 @@ from __future__ import annotations
 import functools
 import json
 import math
+import os
 import sys
+import time
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -150,18 +152,18 @@ def run_command(
     """Run SCENARIO (a built-in name or a TOML file) and write its files to --out."""
     from .report.figures import plot_proximity, plot_run
     from .report.labels import describe
-    from .report.outputs import prepare_out, write_atomic, write_cases, write_json
+    from .report.outputs import claim, write_atomic, write_cases, write_json
 
     if view is not None:
         _require_view()  # refused before the run, not after it
     loaded = load(scenario, overrides)
-    prepare_out(out, create=False)  # a bad --out is refused before the run
+    claim(out, "run", now=False)  # a bad --out is refused before the run
     cases = run_cases(loaded)
-    folder = prepare_out(out)
     key = loaded.sweep[0] if loaded.sweep else None
-    write_cases(folder, cases, key)
     summary = summarize(loaded, cases)
     checks = [conditioning(c.scenario, base=c.result) for c in cases] if check else []
+    folder = claim(out, "run")  # computed: the folder is this run's from here on
+    write_cases(folder, cases, key)
     if checks:
         if key is None:
             summary["conditioning"] = checks[0]
@@ -169,11 +171,11 @@ def run_command(
             for entry, checked in zip(summary["cases"], checks, strict=True):
                 entry["conditioning"] = checked
     write_json(folder / "summary.json", summary)
+    suffixes = _suffixes(key, cases)
     if mcap:
         from .report.mcap_log import write_mcap
 
-        for case in cases:
-            suffix = "" if key is None else f"-{key.split('.')[-1]}={case.value:g}"
+        for case, suffix in zip(cases, suffixes, strict=True):
             write = functools.partial(
                 write_mcap,
                 result=case.result,
@@ -181,19 +183,19 @@ def run_command(
                 summary=case.result.summary(),
             )
             write_atomic(folder / f"run{suffix}.mcap", write)
+    drawn = True
     if plot:
-        for case in cases:
-            suffix = "" if key is None else f"-{key.split('.')[-1]}={case.value:g}"
+        for case, suffix in zip(cases, suffixes, strict=True):
             title = f"{loaded.name}{suffix}: {describe(case.scenario)}"
             draw = functools.partial(plot_run, case.result, title=title)
-            write_atomic(folder / f"figure{suffix}.png", draw)
+            drawn &= _drawn(folder / f"figure{suffix}.png", draw)
             if loaded.proximity is not None:
                 margin = loaded.proximity.object.margin
                 draw = functools.partial(plot_proximity, case.result, title=title, margin=margin)
-                write_atomic(folder / f"proximity{suffix}.png", draw)
+                drawn &= _drawn(folder / f"proximity{suffix}.png", draw)
     click.echo(f"wrote {folder}/timeseries.csv and summary.json")
     if view is not None:
-        _view(folder, cases, key, live=view == "live")
+        _view(folder, cases, suffixes, live=view == "live")
     verdicts = [summary["verdict"]] if key is None else [c["verdict"] for c in summary["cases"]]
     for case, v in zip(cases, verdicts, strict=True):
         label = "" if key is None else f"{key} = {case.value}: "
@@ -203,6 +205,21 @@ def run_command(
         click.echo(f"conditioning: {label}{_conditioning_line(c, loaded.units)}")
     if not all(v["ok"] for v in verdicts) or not all(c["well_conditioned"] for c in checks):
         sys.exit(1)
+    if not drawn:
+        sys.exit(1)  # an internal failure, said above: not the user's input
+
+
+def _drawn(path: Path, draw: Callable[[Path], Any]) -> bool:
+    """Write a figure; where drawing it fails (the program's fault, not the input's), say
+    so in one line and go on: the run's other files are written all the same."""
+    from .report.outputs import write_atomic
+
+    try:
+        write_atomic(path, draw)
+    except Exception as exc:  # a figure's failure is never the user's bad input
+        click.echo(f"warning: {path.name} not drawn ({type(exc).__name__}: {exc})", err=True)
+        return False
+    return True
 
 
 def _conditioning_line(c: dict[str, Any], units: str) -> str:
@@ -240,13 +257,29 @@ def _viewer(live: bool) -> bool:
     return live
 
 
-def _view(folder: Path, cases: list[Any], key: str | None, *, live: bool) -> None:
+def _suffixes(key: str | None, cases: list[Any]) -> list[str]:
+    """Each case's file-name suffix, ``-k_en=100``: its value as printed (``:g`` for a
+    number), in full (``repr``) where two values print alike, so that no two cases share
+    a file. Empty for a run without a sweep."""
+    if key is None:
+        return [""] * len(cases)
+    name = key.split(".")[-1]
+
+    def short(value: Any) -> str:
+        return f"{value:g}" if isinstance(value, int | float) else str(value)
+
+    shown = [short(c.value) for c in cases]
+    if len(set(shown)) < len(shown):
+        shown = [repr(c.value) for c in cases]
+    return [f"-{name}={v}" for v in shown]
+
+
+def _view(folder: Path, cases: list[Any], suffixes: list[str], *, live: bool) -> None:
     """The runs in Rerun: a viewer where a display exists, else run.rrd, said so."""
     from .report.rerun_log import log_run
 
     live = _viewer(live)
-    for case in cases:
-        suffix = "" if key is None else f"-{key.split('.')[-1]}={case.value:g}"
+    for case, suffix in zip(cases, suffixes, strict=True):
         path = None if live else folder / f"run{suffix}.rrd"
         log_run(case.result, save=path, name=f"{case.scenario.name}{suffix}").disconnect()
         if path is not None:
@@ -265,6 +298,8 @@ def _verdict_line(v: dict[str, Any]) -> str:
     """One line for a run's verdict (the criteria are in summary.json)."""
     if not v["sane"]:
         return "NONSENSICAL: " + "; ".join(p for p in v["problems"] if "nonsensical" in p)
+    if v["problems"] and v["problems"][0].startswith("diverged: "):
+        return "UNSTABLE, " + v["problems"][0]
     if v["faulted"]:
         return "stopped by the supervisor" + ("" if v["stable"] else " (unstable before it)")
     if v["stable"] is None:
@@ -304,7 +339,7 @@ def robot_command(
 ) -> None:
     """Run SCENARIO's force task on a robot; write its files to --out."""
     from .control import ControlStage
-    from .report.outputs import prepare_out, write_atomic, write_json
+    from .report.outputs import claim, write_atomic, write_json
     from .robot.loop import run_robot
     from .scenarios import build_compensator
     from .sim import Result
@@ -312,12 +347,12 @@ def robot_command(
     loaded = load(scenario, overrides)
     if loaded.robot is None:
         raise ScenarioError(f"{loaded.name}: not a robot scenario (it has no [robot])")
-    prepare_out(out, create=False)
+    claim(out, "run", now=False)
     if realtime is None:
         realtime = "ignore" if host in ("127.0.0.1", "localhost") else "enforce"
     robot = _robot(kind, host, realtime, dry_run, loaded.dt)
     stage = ControlStage(build_compensator(loaded), loaded.supervisor)
-    folder = prepare_out(out)
+    folder = claim(out, "run")
     stream = None if view is None else _stream(folder, loaded.name, live=view == "live")
     phases = ["taring", "approaching", "pressing", "retracting"]
 
@@ -352,8 +387,8 @@ def robot_command(
     )
     for fault in result.meta["faults"]:
         click.echo(f"fault at {fault['t']:.3f} s: {fault['kind']}: {fault['detail']}")
-    if result.meta["faults"] or result.meta["ending"] != "completed":
-        sys.exit(1)
+    if not summary["verdict"]["ok"] or result.meta["ending"] != "completed":
+        sys.exit(1)  # the one rule of every command: the task not done as asked
 
 
 def _robot(kind: str, host: str, realtime: str, dry_run: bool, dt: float) -> Any:
@@ -437,11 +472,26 @@ def compare_command(folders: tuple[Path, ...], out: str, title: str) -> None:
         csv, summary = folder / "timeseries.csv", folder / "summary.json"
         if not (csv.is_file() and summary.is_file()):
             raise ValueError(f"{folder}: not a run folder (no timeseries.csv and summary.json)")
-        meta = json.loads(summary.read_text())
-        runs[folder.name] = Result(Result.read_csv(csv).columns, {"units": meta.get("units", "")})
+        meta = _summary_of(summary)
+        table = Result.read_csv(csv).columns
+        if "sweep" not in meta:
+            runs[folder.name] = Result(table, {"units": meta.get("units", "")})
+            continue
+        key = meta["sweep"]  # a sweep in long form: one run a case, each in its units
+        if key not in table:
+            raise ValueError(f"{folder}: a sweep over {key} whose timeseries.csv has no {key}")
+        for case in meta.get("cases", []):
+            rows = table[key] == case.get(key)
+            columns = {k: v[rows] for k, v in table.items() if k != key}
+            label = f"{folder.name}, {key.split('.')[-1]} = {case.get(key)}"
+            runs[label] = Result(columns, {"units": case.get("units", "")})
     path = Path(out)
     write_atomic(path, functools.partial(plot_compare, runs, title=title))
     click.echo(f"wrote {path}")
+
+
+#: How often a campaign not on a terminal says how far it is (s).
+PROGRESS_SECONDS = 5.0
 
 
 @cli.command("campaign")
@@ -460,35 +510,49 @@ def campaign_command(campaign: str, out: Path, workers: int | None, scheduler: s
 
     from .campaign import chunks_of, load_campaign, run_campaign, summarize
     from .campaign.figures import plot_metrics, plot_stability_map
-    from .report.outputs import prepare_out, write_atomic, write_json
+    from .report.outputs import claim, write_json
 
     if workers is not None and workers < 1:
         raise ValueError(f"--workers must be >= 1, got {workers}")
+    cores = os.cpu_count() or 1
+    if workers is not None and workers > cores:  # one process a core: more only queue
+        click.echo(f"--workers {workers}: this machine has {cores} cores; using {cores}", err=True)
+        workers = cores
     spec = load_campaign(campaign)
-    folder = prepare_out(out, create=False)
+    folder = claim(out, "campaign", now=False)  # made by the campaign, once it can run
     total = len(chunks_of(spec))
+    done = (
+        sum(1 for _ in (folder / "chunks").glob("*.parquet")) if (folder / "chunks").is_dir() else 0
+    )
+    said = [time.monotonic(), done]  # not on a terminal: a line every PROGRESS_SECONDS
+
+    def chunk_done(progress: Any, task: Any) -> None:
+        progress.advance(task)
+        said[1] += 1
+        if not progress.console.is_terminal and time.monotonic() - said[0] >= PROGRESS_SECONDS:
+            said[0] = time.monotonic()
+            click.echo(f"{spec.name}: {said[1]:,} of {total:,} chunks", err=True)
+
     with Progress(transient=True) as progress:
         task = progress.add_task(f"{spec.name}: chunks", total=total)
-        progress.update(
-            task,
-            completed=sum(1 for _ in (folder / "chunks").glob("*.parquet"))
-            if (folder / "chunks").is_dir()
-            else 0,
-        )
+        progress.update(task, completed=done)
         results = run_campaign(
             spec,
             folder,
             workers=workers,
             scheduler=scheduler,
-            on_chunk=lambda _: progress.advance(task),
+            on_chunk=lambda _: chunk_done(progress, task),
         )
     axis, units = spec.axes[0], spec.base(spec.controllers[0].name).units
     others = tuple(spec.axes[1:])
+    drawn = True
     for name, plot in (("metrics.png", plot_metrics), ("stability.png", plot_stability_map)):
         draw = functools.partial(plot, results, axis, title=spec.name, units=units, others=others)
-        write_atomic(folder / name, draw)
+        drawn &= _drawn(folder / name, draw)
     write_json(folder / "summary.json", summarize(spec, results))
     click.echo(f"wrote {folder}/results.parquet ({len(results)} runs), metrics.png, stability.png")
+    if not drawn:
+        sys.exit(1)
 
 
 @cli.command("convert")

@@ -67,6 +67,18 @@ def _marked(group: pd.DataFrame, axis: str) -> tuple[np.ndarray, np.ndarray]:
     )
 
 
+def _logarithmic(values: pd.Series) -> bool:
+    """Whether the axis is drawn on a log scale: numbers all > 0 (stiffness over decades);
+    other numbers on a linear one, names (strings, booleans) one tick each."""
+    numeric = pd.api.types.is_numeric_dtype(values) and not pd.api.types.is_bool_dtype(values)
+    return numeric and bool((values > 0).all())
+
+
+def _shown(value: object) -> str:
+    """A value of an axis in a label: ``:g`` for a number, else as it is."""
+    return f"{value:g}" if isinstance(value, int | float | np.number) else str(value)
+
+
 def _series(
     results: pd.DataFrame, others: tuple[str, ...], units: str
 ) -> list[tuple[str, int, int, pd.DataFrame]]:
@@ -80,7 +92,7 @@ def _series(
         for s, (values, runs) in enumerate(group.groupby(list(others), sort=True)):
             values = values if isinstance(values, tuple) else (values,)
             said = ", ".join(
-                f"{quantity(k, units).split(' (')[0]} {v:g}"
+                f"{quantity(k, units).split(' (')[0]} {_shown(v)}"
                 for k, v in zip(others, values, strict=True)
             )
             out.append((f"{controller} ({said})", c, s, runs))
@@ -111,7 +123,8 @@ def plot_metrics(
             g = group.sort_values(axis)
             y = np.where(g["stable"], g[name], np.nan)
             ax.plot(*_thinned(g[axis].to_numpy(), y), _STYLES[s % 4], color=f"C{c}", label=label)
-        ax.set_xscale("log")
+        if _logarithmic(results[axis]):
+            ax.set_xscale("log")
         ax.set_ylabel(ylabel)
         ax.grid(True, which="both", alpha=0.3)
     for ax in axes[-1]:
@@ -150,7 +163,8 @@ def plot_stability_map(
             marker="s",
         )
     ax.set_yticks(range(len(series)), [label for label, *_ in series])
-    ax.set_xscale("log")
+    if _logarithmic(results[axis]):
+        ax.set_xscale("log")
     ax.set_xlabel(quantity(axis, units))
     ax.set_title(f"{title} (green: stable, red: unstable)", fontsize=10)
     ax.grid(True, axis="x", which="both", alpha=0.3)

@@ -15,6 +15,7 @@ from __future__ import annotations
 import dataclasses
 import hashlib
 import json
+import os
 import threading
 from collections.abc import Callable
 from pathlib import Path
@@ -234,11 +235,35 @@ def _run_one_by_one(campaign: Campaign, runs: pd.DataFrame) -> pd.DataFrame:
 IDENTITY_KEY = b"compliant.chunk"
 
 
+def _check_values(campaign: Campaign, bases: dict[str, Scenario]) -> None:
+    """Every value of every axis, with each controller's base scenario, validated before
+    any chunk runs (a value bad only in a later chunk was refused after the first ran).
+    An axis of more than ``CHECKED`` distinct numbers is checked at its least and its
+    largest (a random design's million draws: the bounds are what a field refuses)."""
+    for key in campaign.axes:
+        values = pd.unique(campaign.points[key])
+        if len(values) > CHECKED and pd.api.types.is_numeric_dtype(values):
+            values = np.array([np.min(values), np.max(values)])
+        for value in values:
+            for base in bases.values():
+                with_values(base, {key: value.item() if hasattr(value, "item") else value})
+
+
+#: The distinct values of an axis checked one by one before a campaign runs.
+CHECKED = 1000
+
+
 def chunk_identity(base: Scenario, runs: pd.DataFrame) -> str:
-    """What produced a chunk: the package version, its controller's ``base`` scenario as
-    data (built-in or file, with the campaign's overrides) and its runs' points. A chunk
-    on disk whose identity differs is another campaign's, or this one's before a change."""
-    content = {"version": __version__, "scenario": base.data}
+    """What produced a chunk: the package version, ``XLA_FLAGS`` (the compiled engine's
+    arithmetic: without fused multiply-add its last digits differ), its controller's
+    ``base`` scenario as data (built-in or file, with the campaign's overrides) and its
+    runs' points. A chunk on disk whose identity differs is another campaign's, or this
+    one's before a change."""
+    content = {
+        "version": __version__,
+        "xla_flags": os.environ.get("XLA_FLAGS", ""),
+        "scenario": base.data,
+    }
     digest = hashlib.sha256(json.dumps(content, sort_keys=True, default=repr).encode())
     for name in runs.columns:  # in order: its name and kind, then its values
         values = runs[name].to_numpy()
@@ -323,6 +348,7 @@ def run_campaign(
         largest * BYTES_PER_LOOP * max(1, workers or 1),
         f"{campaign.name}: chunks of up to {largest:,} runs (chunk_size)",
     )
+    _check_values(campaign, bases)
     identities = {
         cid: chunk_identity(bases[runs["controller"].iloc[0]], runs) for cid, runs in chunks.items()
     }

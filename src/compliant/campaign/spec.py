@@ -189,7 +189,11 @@ def load_campaign(name_or_path: str) -> Campaign:
         c = Controller(str(table["name"]), str(table["scenario"]), tuple(overrides))
         if any(other.name == c.name for other in controllers):
             raise ScenarioError(f"controllers[{i}]: the name {c.name!r} is used twice")
-        load(c.scenario, list(c.overrides))  # fail now, with the key, not in a worker
+        if load(c.scenario, list(c.overrides)).sweep is not None:  # fail now, not in a worker
+            raise ScenarioError(
+                f"controllers[{i}]: its scenario has a [sweep], which a campaign does not run "
+                f"(its axes are what it varies): make the sweep an axis"
+            )
         controllers.append(c)
     if not controllers:
         raise ScenarioError("controllers: a campaign needs at least one controller")

@@ -24,7 +24,12 @@ KEY = "compliant:figure"
 
 
 def _range(values: Any) -> list[float] | None:
-    data = np.asarray(values, dtype=float).ravel()
+    """The finite data's ``[min, max]``; None for none, or for names (a categorical axis:
+    its ticks, the labels, say what it shows)."""
+    try:
+        data = np.asarray(values, dtype=float).ravel()
+    except (TypeError, ValueError):
+        return None
     data = data[np.isfinite(data)]
     return [float(data.min()), float(data.max())] if data.size else None
 

@@ -11,7 +11,22 @@ from typing import Any
 
 from ..scenarios import Case
 
-__all__ = ["prepare_out", "write_atomic", "write_cases", "write_json"]
+__all__ = ["OUTPUTS", "claim", "prepare_out", "write_atomic", "write_cases", "write_json"]
+
+#: What each command writes into its folder (globs); a folder holds one command's run.
+#: A campaign's folder is known by its results or chunks, a run's by its time series.
+OUTPUTS = {
+    "run": (
+        "timeseries.csv",
+        "summary.json",
+        "figure*.png",
+        "proximity*.png",
+        "run*.mcap",
+        "run*.rrd",
+    ),
+    "campaign": ("results.parquet", "chunks", "summary.json", "metrics.png", "stability.png"),
+}
+_MARKS = {"run": ("timeseries.csv",), "campaign": ("results.parquet", "chunks")}
 
 
 def prepare_out(out: str | Path, option: str = "--out", *, create: bool = True) -> Path:
@@ -25,6 +40,27 @@ def prepare_out(out: str | Path, option: str = "--out", *, create: bool = True) 
     if create:
         out.mkdir(parents=True, exist_ok=True)
     return out
+
+
+def claim(out: Path, kind: str, *, now: bool = True) -> Path:
+    """``out`` for a new ``kind`` of output ("run" or "campaign"): a folder that holds
+    another kind's is refused (nothing of it is touched). ``now`` (once the output is
+    computed): the folder is made if missing, and an earlier run's files that the new one
+    may not rewrite (a figure, a run.mcap) are removed, so that it never mixes two runs;
+    a campaign keeps its chunks (it resumes from them). ``now=False``: the refusal
+    alone, before the work."""
+    folder = prepare_out(out, create=now)
+    for other, marks in _MARKS.items():
+        if other != kind and any((folder / m).exists() for m in marks):
+            raise ValueError(
+                f"--out {str(folder)!r} holds a {other}'s outputs: give another folder"
+            )
+    if now and kind == "run":
+        for pattern in OUTPUTS["run"]:
+            for old in folder.glob(pattern):
+                if old.is_file():
+                    old.unlink()
+    return folder
 
 
 def write_atomic(path: Path, write: Callable[[Path], Any], *, suffix: str | None = None) -> Path:

@@ -223,6 +223,7 @@ def _result(rows, logged, stage, faults, ending, contact, bias, late_period) -> 
     meta = {
         **run_info(stage),
         "faults": faults,
+        "measured": True,  # F is the robot's measured, tared force: it has noise
         "timing": timing,
         "ending": ending,
         "contact_at_m": None if math.isnan(contact) else contact,

@@ -25,7 +25,7 @@ from ..models import (
     VirtualSurface,
     WorldModelProbe,
 )
-from ..sim import Result, simulate
+from ..sim import Result, SimulationDivergedError, simulate
 from ..sim.schedule import setpoint_at, tangent_at
 from .schema import Scenario, ScenarioError, load, with_values
 from .source import builtin_names
@@ -181,12 +181,24 @@ def run(scenario: Scenario) -> Result:
 def run_cases(scenario: Scenario) -> list[Case]:
     """One :class:`Case` per value of the scenario's sweep, or a single case without one.
 
-    Every case is validated before the first one runs."""
+    Every case is validated before the first one runs; a case that diverges keeps what
+    it recorded up to then."""
     if scenario.sweep is None:
-        return [Case(None, scenario, run(scenario))]
+        return [Case(None, scenario, _recorded(scenario))]
     key, values = scenario.sweep
     cases = [(value, with_values(scenario, {key: value})) for value in values]
-    return [Case(value, case, run(case)) for value, case in cases]
+    return [Case(value, case, _recorded(case)) for value, case in cases]
+
+
+def _recorded(scenario: Scenario) -> Result:
+    """The run of ``scenario``, or what it recorded before it diverged (its ``meta`` says
+    ``diverged``, its verdict unstable)."""
+    try:
+        return run(scenario)
+    except SimulationDivergedError as exc:
+        if exc.result is None:
+            raise
+        return exc.result
 
 
 def summarize(scenario: Scenario, cases: list[Case]) -> dict[str, Any]:

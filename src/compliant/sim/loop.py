@@ -29,7 +29,14 @@ __all__ = [
 
 
 class SimulationDivergedError(RuntimeError):
-    """The simulated loop produced a non-finite signal (an unstable loop, say)."""
+    """The simulated loop produced a non-finite signal (an unstable loop, say).
+
+    ``result``: what the loop recorded up to the sample before (its ``meta`` says
+    ``diverged``), or None."""
+
+    def __init__(self, message: str, result: Result | None = None) -> None:
+        super().__init__(message)
+        self.result = result
 
 
 def check_targets(stage: ControlStage, F_r: Any, F_target: Any) -> None:
@@ -161,16 +168,54 @@ def simulate(
             logged.append(signals(stage.state))
             x, v = advance(x, v, x_c, k_e_i)
     except NonFiniteError as exc:
-        raise SimulationDivergedError(f"the loop diverged at t = {i * dt:.4f} s ({exc})") from None
-    data = np.array(rows).reshape(n, 6)
-    columns = {"t": t, "x": data[:, 0], "v": data[:, 1], "x_r": np.asarray(x_r, dtype=float)}
+        message = f"the loop diverged at t = {i * dt:.4f} s ({exc})"
+        if i < 2:  # nothing to show
+            raise SimulationDivergedError(message) from None
+        partial = _recorded(i, t, rows, logged, stage, x_r, F_r, F_target, k_e, s_list)
+        partial.meta.update(meta or {}, diverged=message, rk4_periods=axis.events)
+        _probed(partial, probe, extras)
+        raise SimulationDivergedError(message, partial) from None
+    result = _recorded(n, t, rows, logged, stage, x_r, F_r, F_target, k_e, s_list)
+    result.meta.update(rk4_periods=axis.events, **(meta or {}))
+    _probed(result, probe, extras)
+    return result
+
+
+def _recorded(
+    m: int,
+    t: np.ndarray,
+    rows: list[tuple[float, ...]],
+    logged: list[Any],
+    stage: ControlStage,
+    x_r: np.ndarray,
+    F_r: Any,
+    F_target: Any,
+    k_e: list[float],
+    s: list[float],
+) -> Result:
+    """The run's columns over its first ``m`` samples (all of them, or those before it
+    diverged)."""
+    data = np.array(rows[:m]).reshape(m, 6)
+    columns = {"t": t[:m], "x": data[:, 0], "v": data[:, 1], "x_r": np.asarray(x_r, float)[:m]}
     columns.update(
-        x_c=data[:, 2], x_f=data[:, 3], k_e=np.asarray(k_e), F=data[:, 4], F_meas=data[:, 5]
+        x_c=data[:, 2], x_f=data[:, 3], k_e=np.asarray(k_e[:m]), F=data[:, 4], F_meas=data[:, 5]
     )
-    add_target_columns(columns, stage, logged, F_r, F_target, n)
-    if probe is not None:
-        columns["s"] = np.asarray(s_list)
-        for name in probe.columns:
-            columns[name] = np.array([r[name] for r in extras], dtype=float)
-    info = {**run_info(stage), "rk4_periods": axis.events}
-    return Result(columns, {**info, **(meta or {})})
+    if F_r is not None:
+        F_r = np.asarray(F_r, dtype=float)[:m]
+    if F_target is not None and np.ndim(F_target):
+        F_target = np.asarray(F_target, dtype=float)[:m]
+    add_target_columns(columns, stage, logged[:m], F_r, F_target, m)
+    result = Result(columns, run_info(stage))
+    result.columns["s"] = np.asarray(s[:m])
+    return result
+
+
+def _probed(result: Result, probe: Any, extras: list[dict[str, Any]]) -> None:
+    """A proximity run's own columns (its probe's record), or none: the tangent position
+    ``s`` is kept only where a probe needs it."""
+    if probe is None:
+        del result.columns["s"]
+        return
+    m = len(result.t)
+    for name in probe.columns:
+        result.columns[name] = np.array([r[name] for r in extras[:m]], dtype=float)

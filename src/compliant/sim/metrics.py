@@ -35,7 +35,8 @@ SANITY_CRITERION = (
     "nonsensical if the tool's position ever differs from its command by more than 100 "
     "times the whole range the command, the reference and the start span (a servo left "
     "far behind: a model or numbers out of their range), or if the force is negative "
-    "(a surface only pushes)"
+    "(a surface only pushes; a measured force, a robot's, by more than 5% of the largest "
+    "target: its noise)"
 )
 
 
@@ -133,16 +134,21 @@ def verdict(columns: dict[str, np.ndarray], meta: dict[str, Any]) -> dict[str, A
     """The verdict of one recorded run: ``stable`` (``STABILITY_CRITERION`` on ``F``
     against ``F_target``; ``None``, undecided, where the criterion would flag a target
     that is still changing at the end of the run), ``sane`` (``SANITY_CRITERION``),
-    ``faulted`` (the supervisor stopped the compensator), and ``ok``: sane, and not
-    unstable unless the supervisor stopped it. ``problems`` says what is wrong."""
+    ``faulted`` (the supervisor stopped the compensator), and ``ok``: sane, not unstable
+    and not stopped, the task done as asked (every command exits 1 where it is not: one
+    rule). ``problems`` says what is wrong."""
     t, F, x, x_c = columns["t"], columns["F"], columns["x"], columns["x_c"]
     target = columns["F_target"]
     contact = meta.get("proximity") != "avoid"
-    stable = judge(F, target, contact=contact)
+    stable = judge(F, target, contact=contact) if len(t) else False
     judged = target[int(0.6 * len(t)) :]
     if stable is False and np.ptp(judged) > 0.05 * max(abs(float(target[-1])), 1e-12):
         stable = None  # the target still moves where the criterion looks: no verdict
+    if meta.get("diverged"):  # the loop stopped at a non-finite signal: what it recorded
+        stable = False
     problems = [] if stable is not False else [f"unstable: {STABILITY_CRITERION}"]
+    if meta.get("diverged"):
+        problems.insert(0, f"diverged: {meta['diverged']}")
     if stable is None:
         problems.append("undecided: the run ends in a transient (or the target still moves)")
     reach = float(np.ptp(np.concatenate([x_c, columns["x_r"], x[:1]])))
@@ -153,15 +159,19 @@ def verdict(columns: dict[str, np.ndarray], meta: dict[str, Any]) -> dict[str, A
             f"nonsensical: the tool was {far:.3g} from its command, which spans {reach:.3g} "
             f"(a model or numbers out of their range)"
         )
-    if np.any(F < 0.0):
+    # a surface only pushes; a measured force (a robot's, tared) may dip below 0 by noise
+    floor = -0.05 * float(np.max(np.abs(target), initial=0.0)) if meta.get("measured") else 0.0
+    if np.any(floor > F):
         sane = False
         problems.append(f"nonsensical: a negative contact force ({float(np.min(F)):.3g})")
     faulted = bool(meta.get("faults"))
+    if faulted:
+        problems.append("faulted: the supervisor stopped the task (see faults)")
     return {
         "stable": stable,
         "sane": sane,
         "faulted": faulted,
-        "ok": sane and (stable is not False or faulted),
+        "ok": sane and stable is not False and not faulted,
         "problems": problems,
         "stability_criterion": STABILITY_CRITERION,
         "sanity_criterion": SANITY_CRITERION,

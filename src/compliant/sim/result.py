@@ -70,7 +70,12 @@ class Result:
         return cls({name: values[:, i] for i, name in enumerate(header)}, {"source": str(path)})
 
     def summary(self) -> dict[str, Any]:
-        """Figures of the run: final and peak force, errors, adapted gains."""
+        """Figures of the run: final and peak force, errors, adapted gains (a diverging
+        run's huge numbers may overflow to inf there: judged, not warned about)."""
+        with np.errstate(over="ignore", invalid="ignore"):
+            return self._summary()
+
+    def _summary(self) -> dict[str, Any]:
         c, t = self.columns, self.t
         error = c["F"] - c["F_target"]
         second_half = t >= t[-1] / 2.0
