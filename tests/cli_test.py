@@ -26,14 +26,14 @@ def test_list_shows_the_builtins():
 
 def test_run_writes_timeseries_summary_and_figure(tmp_path):
     out = tmp_path / "run"
-    result = invoke("run", "paper-6.2", "--out", str(out), "--set", "duration=1.0")
+    result = invoke("run", "paper-6.2", "--out", str(out))
     assert result.exit_code == 0, result.output
     with open(out / "timeseries.csv") as f:
         rows = list(csv.DictReader(f))
     assert {"t", "F", "F_target", "alpha", "beta"} <= set(rows[0])
-    assert len(rows) == 1001 and float(rows[-1]["t"]) == pytest.approx(1.0)
+    assert len(rows) == 5001 and float(rows[-1]["t"]) == pytest.approx(5.0)
     summary = json.loads((out / "summary.json").read_text())
-    assert summary["scenario"] == "paper-6.2" and summary["samples"] == 1001
+    assert summary["scenario"] == "paper-6.2" and summary["samples"] == 5001
     assert summary["F_final"] == pytest.approx(float(rows[-1]["F"]))
     assert (out / "figure.png").stat().st_size > 10_000
 
@@ -49,9 +49,7 @@ def test_run_admittance_records_k_p(tmp_path):
 
 
 def test_run_a_sweep_writes_long_form(tmp_path):
-    result = invoke(
-        "run", "adaptive-pid", "--out", str(tmp_path), "--no-plot", "--set", "duration=0.2"
-    )
+    result = invoke("run", "adaptive-pid", "--out", str(tmp_path), "--no-plot")
     assert result.exit_code == 0, result.output
     with open(tmp_path / "timeseries.csv") as f:
         rows = list(csv.DictReader(f))
@@ -205,7 +203,8 @@ def test_identify_reads_a_run_and_designs(tmp_path):
         "--set",
         "duration=3",
     )
-    assert result.exit_code == 0, result.output
+    # an open-loop step (no control): stable, and short of the setpoint by design
+    assert result.exit_code == 1 and "NOT REACHED" in result.output, result.output
     result = invoke("identify", str(out / "timeseries.csv"), "--k-m", "50", "--json")
     assert result.exit_code == 0, result.output
     report = json.loads(result.output)

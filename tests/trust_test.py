@@ -40,6 +40,8 @@ def test_every_builtin_run_has_a_verdict_and_passes_it(name):
     assert summary["stable"] == v["stable"] and v["sane"]
     assert v["faulted"] == (name in ("fault-stiffness-jump", "fault-nonfinite"))
     assert v["ok"] == (not v["faulted"])  # stopped: not the task done as asked
+    if not v["faulted"]:  # the setpoint reached (avoidance has none: its force may vanish)
+        assert v["reached"] is (None if name.startswith("proximity-avoid") else True)
     assert v["stable"] == (
         name != "fault-stiffness-jump"
     )  # unstable: why the supervisor stopped it
@@ -804,3 +806,20 @@ def test_a_figure_that_fails_to_draw_is_said_and_the_run_is_kept(tmp_path, monke
     assert "warning: figure.png not drawn (ValueError: Data cannot be log-scaled" in result.output
     assert {"timeseries.csv", "summary.json"} <= {p.name for p in out.iterdir()}
     assert not (out / "figure.png").exists()
+
+
+def test_a_stable_run_that_never_reaches_its_setpoint_exits_1_and_says_so(tmp_path):
+    """The uniform law on 1 lb/in without sensor noise: never informed, its force is at
+    0.05 lbf of 10 after 20 s; the verdict said stable and the run exited 0 (issue 26)."""
+    args = ["run", "uniform", "--out", str(tmp_path / "u"), "--no-plot"]
+    soft = ["--set", "environment.changes=[]", "--set", "duration=20.0"]
+    soft += ["--set", "environment.k_en=1", "--set", "sensor.noise_std=0.0"]
+    result = CliRunner().invoke(cli, [*args, *soft])
+    assert result.exit_code == 1, result.output
+    assert "verdict: stable, but NOT REACHED" in result.output
+    v = json.loads((tmp_path / "u" / "summary.json").read_text())["verdict"]
+    assert v["stable"] is True and v["reached"] is False and not v["ok"]
+    result = CliRunner().invoke(
+        cli, ["run", "paper-6.1", "--out", str(tmp_path / "p"), "--no-plot"]
+    )
+    assert result.exit_code == 0 and "verdict: stable, reached" in result.output

@@ -302,9 +302,14 @@ def _verdict_line(v: dict[str, Any]) -> str:
         return "UNSTABLE, " + v["problems"][0]
     if v["faulted"]:
         return "stopped by the supervisor" + ("" if v["stable"] else " (unstable before it)")
+    if v["stable"] is False:
+        return "UNSTABLE (the force oscillates, diverges or is lost)"
+    if v.get("reached") is False:
+        said = "stable" if v["stable"] else "undecided"
+        return f"{said}, but NOT REACHED: the force ends more than 5% from its setpoint"
     if v["stable"] is None:
         return "undecided: the run ends in a transient (run it longer)"
-    return "stable" if v["stable"] else "UNSTABLE (the force oscillates, diverges or is lost)"
+    return "stable, reached" if v.get("reached") else "stable"
 
 
 @cli.command("robot")

@@ -31,6 +31,12 @@ STABILITY_CRITERION = (
     "count as stable"
 )
 
+REACHED_CRITERION = (
+    "reached if the force is within 5% of its final target at every sample of the last 10% "
+    "of the run (a stable run that never gets there has not done its task); not judged "
+    "where the target still moves there by more than 5%"
+)
+
 SANITY_CRITERION = (
     "nonsensical if the tool's position ever differs from its command by more than 100 "
     "times the whole range the command, the reference and the start span (a servo left "
@@ -134,8 +140,10 @@ def verdict(columns: dict[str, np.ndarray], meta: dict[str, Any]) -> dict[str, A
     """The verdict of one recorded run: ``stable`` (``STABILITY_CRITERION`` on ``F``
     against ``F_target``; ``None``, undecided, where the criterion would flag a target
     that is still changing at the end of the run), ``sane`` (``SANITY_CRITERION``),
-    ``faulted`` (the supervisor stopped the compensator), and ``ok``: sane, not unstable
-    and not stopped, the task done as asked (every command exits 1 where it is not: one
+    ``faulted`` (the supervisor stopped the compensator), ``reached``
+    (``REACHED_CRITERION``; None where the target is 0), and ``ok``: sane, not unstable,
+    not stopped, and not settled short of its setpoint (stable, not reached): the task
+    done as asked (every command exits 1 where it is not: one
     rule). ``problems`` says what is wrong."""
     t, F, x, x_c = columns["t"], columns["F"], columns["x"], columns["x_c"]
     target = columns["F_target"]
@@ -167,15 +175,31 @@ def verdict(columns: dict[str, np.ndarray], meta: dict[str, Any]) -> dict[str, A
     faulted = bool(meta.get("faults"))
     if faulted:
         problems.append("faulted: the supervisor stopped the task (see faults)")
+    reached = _reached(F, target) if contact and len(t) else None
+    short = reached is False and stable is True  # settled, but not on its setpoint
+    if reached is False and stable is not False and not faulted:
+        problems.append(f"not reached: {REACHED_CRITERION}")
     return {
         "stable": stable,
+        "reached": reached,
         "sane": sane,
         "faulted": faulted,
-        "ok": sane and stable is not False and not faulted,
+        "ok": sane and stable is not False and not faulted and not short,
         "problems": problems,
         "stability_criterion": STABILITY_CRITERION,
+        "reached_criterion": REACHED_CRITERION,
         "sanity_criterion": SANITY_CRITERION,
     }
+
+
+def _reached(F: np.ndarray, target: np.ndarray) -> bool | None:
+    """``REACHED_CRITERION``; None where the final target is not a force to reach (0), or
+    where it still moves by more than 5% over the last 10% (a ramp not yet at its end)."""
+    final = float(target[-1])
+    start = int(0.9 * len(F))
+    if not final > 0.0 or np.ptp(target[start:]) > 0.05 * final:
+        return None
+    return bool(np.all(np.abs(F[start:] - final) <= 0.05 * final))
 
 
 class Streaming:
