@@ -143,3 +143,22 @@ def test_the_scheduled_stiffness_errs_on_the_stiff_side(k_e):
     k_s = result["k_s"]
     assert np.min(k_s) > 0.8 * k_e
     assert np.mean(k_s < 0.95 * k_e) < 0.01
+
+
+def test_an_estimate_no_surface_has_schedules_the_safe_end_not_the_aggressive_one():
+    """Issue 26, case 1: 1000 lb/in jumping x100 at constant penetration (the force x100
+    within a sample) drives the estimate to -1e6 lb/in. (U2) clamped its negative upper
+    bound to k_min = 1, the largest gains: x_f ran to -783 in, contact lost for 10 s. An
+    estimate below 0 now schedules k_max: the command stays within an inch and contact
+    comes back within 2.5 s."""
+    from compliant.scenarios import load, run
+
+    sets = ["environment.changes=[]", "duration=20.0", "environment.k_en=1000"]
+    sets += ["environment.jump_ratio=100.0", "environment.jump_time=10.0"]
+    r = run(load("uniform", [*sets, "environment.keep_force=false"]))
+    assert np.min(r["k_e_hat"]) < 0  # the estimate the data cannot support
+    negative = r["k_e_hat"] <= 0
+    assert np.all(r["k_s"][negative] == r["k_s"][0])  # k_max, the start's
+    assert np.max(np.abs(r["x_f"])) < 1.0
+    lost = (r["F"] <= 0) & (r["t"] > 10.0)
+    assert lost.sum() * 0.001 < 2.5 and abs(r["F"][-1] - 10.0) < 0.1

@@ -17,7 +17,9 @@ confidence bound, never above ``k_max`` unless the estimate itself is, never bel
 
     k_s = max(min(k_e_hat + sigmas k_e_sigma, k_max), k_e_hat, k_min)     (U2)
 
-Before the estimate has data (``k_e_sigma`` is the prior's, ``k_max``), and wherever it
+and ``k_s = k_max`` wherever ``k_e_hat <= 0``: an estimate no surface has (a force that
+jumped within a sample, say) is no knowledge, and falls back to the safe end, never to
+``k_min``'s largest gains. Before the estimate has data (``k_e_sigma`` is the prior's, ``k_max``), and wherever it
 is uncertain, ``k_s = k_max``: the smallest gains, the worst case, are the start.
 
 **Stability (docs/uniformity.md).** On the servo (1) in contact with a spring ``k_e``,
@@ -177,7 +179,9 @@ class Uniform(Compensator):
         upper = s.k_e_hat + p.sigmas * s.k_e_sigma
         k_s = select(upper < p.k_max, upper, p.k_max)
         k_s = select(s.k_e_hat > k_s, s.k_e_hat, k_s)  # stiffer than k_max: the data say so
-        s.k_s = select(k_s > p.k_min, k_s, p.k_min)
+        k_s = select(k_s > p.k_min, k_s, p.k_min)
+        # an estimate no surface has (below 0) is no knowledge: the safe end, k_max
+        s.k_s = select(s.k_e_hat > 0.0, k_s, p.k_max)
         g = p.g(s.k_s)
         rate = e / (p.tau * g)
         if s.steps:
