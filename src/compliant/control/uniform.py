@@ -19,8 +19,9 @@ confidence bound, never above ``k_max`` unless the estimate itself is, never bel
 
 and ``k_s = k_max`` wherever ``k_e_hat <= 0``: an estimate no surface has (a force that
 jumped within a sample, say) is no knowledge, and falls back to the safe end, never to
-``k_min``'s largest gains. Before the estimate has data (``k_e_sigma`` is the prior's, ``k_max``), and wherever it
-is uncertain, ``k_s = k_max``: the smallest gains, the worst case, are the start.
+``k_min``'s largest gains. Before the estimate has data (``k_e_sigma`` is the prior's,
+``k_max``), and wherever it is uncertain, ``k_s = k_max``: the smallest gains, the worst
+case, are the start.
 
 **Stability (docs/uniformity.md).** On the servo (1) in contact with a spring ``k_e``,
 with the law assuming ``k_s = k_e / r`` (``r > 1``: the surface is stiffer than assumed,
