@@ -15,10 +15,11 @@ optional sample ``counter``), so a loop runs it in place of the compensator. Per
    NaN passed on.
 4. **Command limits** on ``x_f``: magnitude ``x_f_max``, rate ``rate_max`` and acceleration
    ``accel_max`` per sample, with braking so the acceleration limit never forces the
-   magnitude limit to be overshot. A command already within every limit comes out
-   bit-identical. A sample whose command the limits changed (by more than
-   ``SATURATED`` of it: rounding is not saturation) does not integrate: the
-   compensator's integrals are held (anti-windup).
+   magnitude limit to be overshot, and a target out of reach chased without overshoot
+   (:func:`limit_command`). A command already within every limit comes out
+   bit-identical. The compensator's integrals keep a share of each sample's step that
+   falls from 1 to 0 as the limited command lags its target (:func:`integration`,
+   :func:`windup_lag`: anti-windup, graded so that it never switches sample by sample).
 
 Floats for one loop; arrays of independent loops for the compiled engine
 (:meth:`Supervisor._step_loops`, the same rules loop by loop).

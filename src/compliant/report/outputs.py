@@ -11,21 +11,19 @@ from typing import Any
 
 from ..scenarios import Case
 
-__all__ = ["OUTPUTS", "claim", "prepare_out", "write_atomic", "write_cases", "write_json"]
+__all__ = ["RUN_OUTPUTS", "claim", "prepare_out", "write_atomic", "write_cases", "write_json"]
 
-#: What each command writes into its folder (globs); a folder holds one command's run.
-#: A campaign's folder is known by its results or chunks, a run's by its time series.
-OUTPUTS = {
-    "run": (
-        "timeseries.csv",
-        "summary.json",
-        "figure*.png",
-        "proximity*.png",
-        "run*.mcap",
-        "run*.rrd",
-    ),
-    "campaign": ("results.parquet", "chunks", "summary.json", "metrics.png", "stability.png"),
-}
+#: What a run writes into its folder (globs): what a new run there removes first.
+RUN_OUTPUTS = (
+    "timeseries.csv",
+    "summary.json",
+    "figure*.png",
+    "proximity*.png",
+    "run*.mcap",
+    "run*.rrd",
+)
+#: A folder holds one kind of output: a run's is known by its time series, a
+#: campaign's by its results or chunks.
 _MARKS = {"run": ("timeseries.csv",), "campaign": ("results.parquet", "chunks")}
 
 
@@ -56,7 +54,7 @@ def claim(out: Path, kind: str, *, now: bool = True) -> Path:
                 f"--out {str(folder)!r} holds a {other}'s outputs: give another folder"
             )
     if now and kind == "run":
-        for pattern in OUTPUTS["run"]:
+        for pattern in RUN_OUTPUTS:
             for old in folder.glob(pattern):
                 if old.is_file():
                     old.unlink()
