@@ -97,3 +97,35 @@ def rrd_scalars():
         return np.array(times), np.array(values)
 
     return read
+
+
+@pytest.fixture
+def silent_host():
+    """``silent_host(port)``: a context in which 127.0.0.1:``port`` accepts connections
+    and never answers (a host that is not the robot, or a frozen one)."""
+    import contextlib
+    import socket
+    import threading
+
+    @contextlib.contextmanager
+    def serve(port):
+        server = socket.create_server(("127.0.0.1", port), reuse_port=False)
+        held, stop = [], threading.Event()
+
+        def accept():
+            server.settimeout(0.1)
+            while not stop.is_set():
+                with contextlib.suppress(TimeoutError):
+                    held.append(server.accept()[0])  # held open, never read
+
+        thread = threading.Thread(target=accept, daemon=True)
+        thread.start()
+        try:
+            yield
+        finally:
+            stop.set()
+            thread.join()
+            for sock in [*held, server]:
+                sock.close()
+
+    return serve

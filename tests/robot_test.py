@@ -219,6 +219,16 @@ def test_an_unreachable_host_is_refused_within_seconds(tmp_path):
     assert "no robot answers" in message
 
 
+@needs_sim
+def test_a_host_that_accepts_and_never_answers_is_refused_within_seconds(tmp_path, silent_host):
+    with silent_host(1337):  # libfranka alone waits about 60 s for an answer
+        start = time.perf_counter()
+        message = refused(*ROBOT, "franka-press", "--out", tmp_path)
+        assert time.perf_counter() - start < 15.0
+    assert "port 1337 accepts a connection but nothing answers" in message
+    assert not list(tmp_path.iterdir())
+
+
 def test_a_robot_scenario_is_not_simulated_by_run(tmp_path):
     message = refused("run", "franka-press", "--out", str(tmp_path))
     assert "compliant robot" in message

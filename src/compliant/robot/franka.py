@@ -13,34 +13,26 @@ The two libraries must not share a process (both register libfranka's types).
 from __future__ import annotations
 
 import socket
-import time
+import struct
 from typing import Any
 
 import numpy as np
 
 from .loop import RobotError, Sample
+from .reach import require_answer
 
-__all__ = ["FRANKA_PORT", "Franka", "require_reachable"]
+__all__ = ["FRANKA_PORT", "Franka", "hello"]
 
 FRANKA_PORT = 1337  # libfranka's command port
-CONNECT_SECONDS = 3.0
 
 
-def require_reachable(host: str, port: int = FRANKA_PORT, timeout: float = CONNECT_SECONDS) -> None:
-    """Refuse, in one line and within ``timeout`` s, a host where nothing listens (a
-    refused connection is tried again until then: a robot or simulator starting up)."""
-    deadline = time.monotonic() + timeout
-    while True:
-        left = deadline - time.monotonic()
-        try:
-            with socket.create_connection((host, port), timeout=max(left, 0.1)):
-                return
-        except OSError as exc:
-            if time.monotonic() + 0.2 >= deadline:
-                raise ValueError(
-                    f"--host {host}: no robot answers on port {port} ({exc})"
-                ) from None
-            time.sleep(0.2)
+def hello(sock: socket.socket) -> bytes:
+    """libfranka's first message, a Connect request: a header (command 0, id 0, size 16
+    bytes, little-endian ``uint32``) and the library's version and UDP port (``uint16``).
+    Its version is 0, which no robot accepts: a robot replies that the library is
+    incompatible and opens no session (franky-sim accepts any version and streams to the
+    UDP port given, here the probe's own TCP port, where nothing listens)."""
+    return struct.pack("<IIIHH", 0, 0, 16, 0, sock.getsockname()[1])
 
 
 class Franka:
@@ -60,7 +52,7 @@ class Franka:
         self._plf = plf
         self.host, self.dry_run = host, dry_run
         config = plf.RealtimeConfig.kIgnore if realtime == "ignore" else plf.RealtimeConfig.kEnforce
-        require_reachable(host)
+        require_answer(host, FRANKA_PORT, hello)
         try:
             self._robot = plf.Robot(host, config)
         except Exception as exc:  # libfranka's own exceptions: one line

@@ -1,4 +1,5 @@
-"""The RTDE protocol of Universal Robots controllers, the server's side (for the emulator).
+"""The RTDE protocol of Universal Robots controllers: its messages, and the server's side
+(for the emulator; the client asks a host for its protocol version before connecting).
 
 From UR's public "Real-Time Data Exchange (RTDE) Guide": every message is a header, a
 big-endian ``uint16`` size (header included) and a ``uint8`` type, then its payload.

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import contextlib
 import math
+import struct
 import threading
 import time
 from typing import Any
@@ -21,10 +22,11 @@ from typing import Any
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from .franka import require_reachable
+from . import rtde
 from .loop import RobotError, Sample
+from .reach import require_answer
 
-__all__ = ["RTDE_PORT", "UR", "pose_matrix", "pose_vector"]
+__all__ = ["RTDE_PORT", "UR", "hello", "pose_matrix", "pose_vector"]
 
 RTDE_PORT = 30004
 LOOKAHEAD = 0.1  # s: servoL's lookahead time (0.03 to 0.2)
@@ -32,6 +34,12 @@ GAIN = 300.0  # servoL's proportional gain (100 to 2000)
 WATCHDOG = 10.0  # Hz: the controller stops the motion 0.1 s after the last kick
 SILENCE = 0.1  # s without a new data package from the controller: the connection is lost
 CLOSE_SECONDS = 2.0  # s allowed for closing the connections
+
+
+def hello(sock: Any) -> bytes:
+    """RTDE's first message: request protocol version 2 (``V``), which a controller
+    answers whether it accepts it or not."""
+    return rtde.message(rtde.REQUEST_PROTOCOL_VERSION, struct.pack(">H", 2))
 
 
 def pose_matrix(pose: Any) -> np.ndarray:
@@ -63,7 +71,7 @@ class UR:
 
         self.host, self.dry_run = host, dry_run
         self.period = 1.0 / frequency
-        require_reachable(host, RTDE_PORT)
+        require_answer(host, RTDE_PORT, hello)
         try:
             self._receive = rtde_receive.RTDEReceiveInterface(host, frequency)
             self._control = None if dry_run else rtde_control.RTDEControlInterface(host, frequency)
