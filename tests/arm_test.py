@@ -100,11 +100,13 @@ def test_sensor_reports_the_applied_wrench():
     assert np.max(np.abs(d.qvel)) < 1e-3  # held at rest
 
 
-def test_two_runs_are_bit_identical():
-    a = run(load("paper-6.2-arm", ["duration=0.6"]))
-    b = run(load("paper-6.2-arm", ["duration=0.6"]))
+def test_two_runs_are_bit_identical_and_tell_their_progress():
+    a = run(load("paper-6.2-arm", ["duration=4.2"]))
+    told = []
+    b = run(load("paper-6.2-arm", ["duration=4.2"]), told.append)
     for name in a.columns:
         np.testing.assert_array_equal(a[name], b[name], err_msg=name)
+    assert told == pytest.approx([0.0, 4.096])  # every 4096 samples, at dt = 1 ms
 
 
 def test_arm_params_are_validated():

@@ -751,14 +751,28 @@ def test_compare_draws_each_case_of_a_sweep_in_newtons(tmp_path):
 def test_a_campaign_not_on_a_terminal_says_how_far_it_is(tmp_path, monkeypatch):
     """Not on a terminal (a log, CI), a campaign writes a line of progress every few
     seconds (nothing was shown before; here every chunk, the interval set to 0)."""
-    import compliant.cli
+    import compliant.report.progress
 
-    monkeypatch.setattr(compliant.cli, "PROGRESS_SECONDS", 0.0)
+    monkeypatch.setattr(compliant.report.progress, "SECONDS", 0.0)
     text = CAMPAIGN.replace("values = [100.0]", "values = [100.0, 50.0]")
     spec = _file(tmp_path, "c.toml", text.format(extra="chunk_size = 1"))
     result = CliRunner().invoke(cli, ["campaign", str(spec), "--out", str(tmp_path / "o")])
     assert result.exit_code == 0, result.output
     assert "c: 1 of 2 chunks" in result.output and "c: 2 of 2 chunks" in result.output
+
+
+def test_a_long_run_not_on_a_terminal_says_how_far_it_is(tmp_path, monkeypatch):
+    """A run (each case of a sweep in turn) says how many seconds it has simulated, every
+    few seconds (here at every report: every 4096 samples, 4.096 s at dt = 1 ms)."""
+    import compliant.report.progress
+
+    monkeypatch.setattr(compliant.report.progress, "SECONDS", 0.0)
+    sweep = 'sweep={"controller.k_i"=[0.1, 0.15]}'
+    args = ["run", "paper-6.1", "--out", str(tmp_path / "o"), "--no-plot", "--set", sweep]
+    result = CliRunner().invoke(cli, args)
+    assert result.exit_code == 0, result.output
+    said = [line for line in result.output.splitlines() if "s simulated" in line]
+    assert said == [f"paper-6.1: {t} of 10.0 s simulated" for t in ("0.0", "4.1", "5.0", "9.1")]
 
 
 def test_a_value_bad_only_in_a_later_chunk_is_refused_before_any_runs(tmp_path):

@@ -7,11 +7,11 @@ Exit status: 0 on success; 2 on bad input, with a one-line message naming what i
 from __future__ import annotations
 
 import functools
+import itertools
 import json
 import math
 import os
 import sys
-import time
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -153,12 +153,16 @@ def run_command(
     from .report.figures import plot_proximity, plot_run
     from .report.labels import describe
     from .report.outputs import claim, write_atomic, write_cases, write_json
+    from .report.progress import reporting
 
     if view is not None:
         _require_view()  # refused before the run, not after it
     loaded = load(scenario, overrides)
     claim(out, "run", now=False)  # a bad --out is refused before the run
-    cases = run_cases(loaded)
+    count = len(loaded.sweep[1]) if loaded.sweep else 1
+    duration = loaded.duration
+    with reporting(loaded.name, count * duration, "s simulated") as at:
+        cases = run_cases(loaded, lambda case, t: at(case * duration + t))
     key = loaded.sweep[0] if loaded.sweep else None
     summary = summarize(loaded, cases)
     checks = [conditioning(c.scenario, base=c.result) for c in cases] if check else []
@@ -495,10 +499,6 @@ def compare_command(folders: tuple[Path, ...], out: str, title: str) -> None:
     click.echo(f"wrote {path}")
 
 
-#: How often a campaign not on a terminal says how far it is (s).
-PROGRESS_SECONDS = 5.0
-
-
 @cli.command("campaign")
 @click.argument("campaign")
 @click.option("--out", "out", required=True, type=FOLDER, help="Output folder.")
@@ -511,11 +511,10 @@ PROGRESS_SECONDS = 5.0
 @_user_errors
 def campaign_command(campaign: str, out: Path, workers: int | None, scheduler: str | None) -> None:
     """Run CAMPAIGN (built-in or file): results.parquet, figures and a summary in --out."""
-    from rich.progress import Progress
-
     from .campaign import chunks_of, load_campaign, run_campaign, summarize
     from .campaign.figures import plot_metrics, plot_stability_map
     from .report.outputs import claim, write_json
+    from .report.progress import reporting
 
     if workers is not None and workers < 1:
         raise ValueError(f"--workers must be >= 1, got {workers}")
@@ -529,24 +528,11 @@ def campaign_command(campaign: str, out: Path, workers: int | None, scheduler: s
     done = (
         sum(1 for _ in (folder / "chunks").glob("*.parquet")) if (folder / "chunks").is_dir() else 0
     )
-    said = [time.monotonic(), done]  # not on a terminal: a line every PROGRESS_SECONDS
-
-    def chunk_done(progress: Any, task: Any) -> None:
-        progress.advance(task)
-        said[1] += 1
-        if not progress.console.is_terminal and time.monotonic() - said[0] >= PROGRESS_SECONDS:
-            said[0] = time.monotonic()
-            click.echo(f"{spec.name}: {said[1]:,} of {total:,} chunks", err=True)
-
-    with Progress(transient=True) as progress:
-        task = progress.add_task(f"{spec.name}: chunks", total=total)
-        progress.update(task, completed=done)
+    with reporting(spec.name, total, "chunks") as at:
+        at(done)
+        count = itertools.count(done + 1)
         results = run_campaign(
-            spec,
-            folder,
-            workers=workers,
-            scheduler=scheduler,
-            on_chunk=lambda _: chunk_done(progress, task),
+            spec, folder, workers=workers, scheduler=scheduler, on_chunk=lambda _: at(next(count))
         )
     axis, units = spec.axes[0], spec.base(spec.controllers[0].name).units
     others = tuple(spec.axes[1:])

@@ -12,6 +12,7 @@ physics steps, each applying the surface's force (docs/equations.md §6,
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from operator import attrgetter
 from typing import Any
 
@@ -24,7 +25,13 @@ from ..control.cartesian import CartesianCompliance
 from ..control.stage import ControlStage, as_stage
 from ..models import ForceSensor, FreeSpace, ServoAxis, ServoAxisParams, Surface
 from ..sim import Result
-from ..sim.loop import SimulationDivergedError, add_target_columns, check_targets, run_info
+from ..sim.loop import (
+    PROGRESS_SAMPLES,
+    SimulationDivergedError,
+    add_target_columns,
+    check_targets,
+    run_info,
+)
 from .model import Arm
 from .units import IN
 
@@ -44,6 +51,7 @@ def simulate_arm(
     y0: float | None = None,
     probe: Any = None,
     meta: dict[str, Any] | None = None,
+    progress: Callable[[float], None] | None = None,
 ) -> Result:
     """Run the arm over the samples of ``y_r`` (normal reference) and ``s_r`` (tangent).
 
@@ -55,6 +63,7 @@ def simulate_arm(
     control) no contact force acts: the probe turns the tip's position into the virtual
     force, and its record adds columns; an
     object ``attach``-ed to a mocap body is moved by its ``motion`` and read back from it.
+    ``progress`` is told the simulated time (s) every ``PROGRESS_SAMPLES`` samples.
     """
     stage = as_stage(controller)
     dt = stage.dt
@@ -90,6 +99,8 @@ def simulate_arm(
     k = 0
     try:
         for k in range(n):
+            if progress is not None and not k % PROGRESS_SAMPLES:
+                progress(k * dt)
             for j in range(arm.substeps):
                 mujoco.mj_step1(m, d)
                 pos, vel = arm.tip_state()

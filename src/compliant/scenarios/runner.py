@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
+from functools import partial
 from typing import Any
 
 import numpy as np
@@ -106,8 +108,9 @@ def simulated_builtins() -> list[str]:
     return [name for name in builtin_names() if load(name).robot is None]
 
 
-def run(scenario: Scenario) -> Result:
-    """Simulate the scenario once (ignoring any sweep), on the axis or on the arm."""
+def run(scenario: Scenario, progress: Callable[[float], None] | None = None) -> Result:
+    """Simulate the scenario once (ignoring any sweep), on the axis or on the arm;
+    ``progress`` is told the simulated time (s) every few thousand samples."""
     if scenario.robot is not None:
         raise ScenarioError(
             f"{scenario.name} is a robot scenario: run it with compliant robot "
@@ -160,6 +163,7 @@ def run(scenario: Scenario) -> Result:
             y0=scenario.reference.x0,
             probe=probe,
             meta=meta,
+            progress=progress,
         )
     assert scenario.axis is not None
     surface = FreeSpace() if probe is not None else Surface(scenario.surface)
@@ -175,26 +179,34 @@ def run(scenario: Scenario) -> Result:
         probe=probe,
         faults=faults,
         meta=meta,
+        progress=progress,
     )
 
 
-def run_cases(scenario: Scenario) -> list[Case]:
+def run_cases(
+    scenario: Scenario, progress: Callable[[int, float], None] | None = None
+) -> list[Case]:
     """One :class:`Case` per value of the scenario's sweep, or a single case without one.
 
     Every case is validated before the first one runs; a case that diverges keeps what
-    it recorded up to then."""
+    it recorded up to then. ``progress`` is told the case's index and its simulated time
+    (s) every few thousand samples."""
     if scenario.sweep is None:
-        return [Case(None, scenario, _recorded(scenario))]
-    key, values = scenario.sweep
-    cases = [(value, with_values(scenario, {key: value})) for value in values]
-    return [Case(value, case, _recorded(case)) for value, case in cases]
+        cases = [(None, scenario)]
+    else:
+        key, values = scenario.sweep
+        cases = [(value, with_values(scenario, {key: value})) for value in values]
+    return [
+        Case(value, case, _recorded(case, None if progress is None else partial(progress, i)))
+        for i, (value, case) in enumerate(cases)
+    ]
 
 
-def _recorded(scenario: Scenario) -> Result:
+def _recorded(scenario: Scenario, progress: Callable[[float], None] | None) -> Result:
     """The run of ``scenario``, or what it recorded before it diverged (its ``meta`` says
     ``diverged``, its verdict unstable)."""
     try:
-        return run(scenario)
+        return run(scenario, progress)
     except SimulationDivergedError as exc:
         if exc.result is None:
             raise

@@ -8,6 +8,7 @@ which is held while the axis advances one period. Nothing else couples them.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from operator import attrgetter
 from typing import Any
 
@@ -20,12 +21,16 @@ from ..models import ForceSensor, ServoAxis
 from .result import Result
 
 __all__ = [
+    "PROGRESS_SAMPLES",
     "SimulationDivergedError",
     "add_target_columns",
     "check_targets",
     "run_info",
     "simulate",
 ]
+
+#: A loop tells its ``progress`` callback the simulated time every this many samples.
+PROGRESS_SAMPLES = 4096
 
 
 class SimulationDivergedError(RuntimeError):
@@ -99,6 +104,7 @@ def simulate(
     probe: Any = None,
     faults: Any = None,
     meta: dict[str, Any] | None = None,
+    progress: Callable[[float], None] | None = None,
 ) -> Result:
     """Run the loop over the samples of ``x_r``, one per control period of ``controller``
     (a :class:`compliant.control.ControlStage`, or a compensator to make one of).
@@ -114,7 +120,8 @@ def simulate(
       ``(s, x, 0)`` in the task frame, and its record adds columns;
     - ``faults``: a :class:`compliant.models.FaultInjector` between the sensor and the
       compensator (drops arrive as ``None``: supervise the compensator to bridge them);
-      a supervisor is also given the sample counter.
+      a supervisor is also given the sample counter;
+    - ``progress``: told the simulated time (s) every ``PROGRESS_SAMPLES`` samples.
 
     The axis must be built for the stage's period. Returns a :class:`Result` with
     columns ``t, x, v, x_r, x_c, x_f, k_e, F, F_meas, F_target`` and the compensator's
@@ -151,6 +158,8 @@ def simulate(
     i = 0
     try:
         for i in range(n):
+            if progress is not None and not i % PROGRESS_SAMPLES:
+                progress(i * dt)
             k_e_i, x_r_i = k_e[i], x_r_list[i]
             if i and k_e_i != k_e[i - 1]:
                 surface.change(x, k_e[i - 1], k_e_i)
