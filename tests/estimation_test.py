@@ -139,3 +139,21 @@ def test_bad_inputs_and_parameters_are_refused_by_name():
         EstimatorParams(lam=1.5)
     with pytest.raises(ValueError, match="x_min"):
         EstimatorParams(x_min=0.0)
+
+
+def test_a_force_below_the_threshold_that_rises_with_the_position_is_a_contact():
+    """Under ``F_min`` the estimate learns only from a force that moves with the position
+    for ``excitation_samples`` samples in a row: a noise-free soft contact does; sensor
+    noise on free space (the tool moving) does not, nor a force that moves against it."""
+    p = EstimatorParams(lam=0.995, k_e0=1e3, P0=1e6, F_min=0.1)
+    x = 1e-4 * np.arange(400)  # in, moving in
+    est = EnvironmentEstimator(p)
+    informed = [(est.update(2.0 * xi, xi), est.state.informed)[1] for xi in x]  # 2 lb/in
+    assert 2.0 * x[-1] < p.F_min and sum(informed) == len(x) - p.excitation_samples
+    assert est.state.k_e_hat == pytest.approx(2.0, rel=0.01)  # the prior (1e3) forgotten
+    noise = np.random.default_rng(1).normal(0.0, 0.02, len(x))  # F_min is 5 of its sigmas
+    for F in (noise, 0.09 - 2.0 * x * 0.1):  # free space; a force falling as x rises
+        est.reset()
+        pairs = zip(F, x, strict=True)
+        assert not any((est.update(Fi, xi), est.state.informed)[1] for Fi, xi in pairs)
+        assert est.state.k_e_hat == p.k_e0

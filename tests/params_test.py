@@ -91,7 +91,7 @@ CASES = [
     (
         UniformParams,
         example("uniform"),
-        {"dt", "K_m", "k_min", "k_max", "tau", "lam", "x_min"},
+        {"dt", "K_m", "k_min", "k_max", "tau", "memory", "x_min"},
         {"kappa", "sigmas", "F_min"},
     ),
     (

@@ -162,3 +162,32 @@ def test_an_estimate_no_surface_has_schedules_the_safe_end_not_the_aggressive_on
     assert np.max(np.abs(r["x_f"])) < 1.0
     lost = (r["F"] <= 0) & (r["t"] > 10.0)
     assert lost.sum() * 0.001 < 2.5 and abs(r["F"][-1] - 10.0) < 0.1
+
+
+ISSUE_26 = ["environment.changes=[]", "duration=20.0"]
+
+
+def test_a_jump_at_a_10_ms_period_is_followed_in_the_estimates_own_time():
+    """Issue 26, case 2: 10 lb/in jumping x100 at 10 s, control at 10 ms with one sample
+    of delay. A memory of 200 samples (2 s at 10 ms) left the gains of the soft surface on
+    the stiff one long enough to go unstable; a memory in seconds (0.2 s at any period)
+    follows it: stable, and the setpoint held."""
+    sets = ["environment.k_en=10", "environment.jump_ratio=100.0", "environment.jump_time=10.0"]
+    r = run(load("uniform", [*ISSUE_26, *sets, "dt=0.01", "sensor.delay=1"]))
+    verdict = r.summary()["verdict"]
+    assert verdict["stable"] and verdict["reached"], verdict["problems"]
+    assert np.max(np.abs(r["F"][r.t > 10.0] - 10.0)) < 0.5
+    assert law(memory=0.2).estimator.lam == pytest.approx(0.995)  # 1 ms: as before
+    assert UniformParams(dt=0.01, K_m=K_M, k_min=1.0, k_max=1e5).estimator.lam == 0.95
+
+
+def test_without_sensor_noise_a_soft_contact_is_learnt_from_the_forces_rise():
+    """Issue 26, case 4: on 1 lb/in without sensor noise the force stayed below the
+    estimator's contact threshold (0.1 lb) for the whole run at k_max's small gains, and
+    reached 0.05 lb of 10 in 20 s. A force that rises with the position sample after
+    sample is a contact at any level: the estimate learns, the setpoint is reached."""
+    r = run(load("uniform", [*ISSUE_26, "environment.k_en=1", "sensor.noise_std=0.0"]))
+    verdict = r.summary()["verdict"]
+    assert verdict["stable"] and verdict["reached"], verdict["problems"]
+    assert r["k_s"][-1] < 2.0  # the soft surface, learnt
+    assert r.summary()["max_abs_error_second_half"] < 0.1

@@ -28,7 +28,10 @@ sensor noise and 0.5 lb of bias, within 5% in 19 ms and 0.33 lb/in off after 2 s
 stated standard error 0.80); with 2e-5 in of encoder noise, 0.06 lb/in off.
 
 **Excitation and consistency.** A sample updates the estimate only if it informs it:
-in contact (``F > F_min``), with the position's spread over the last
+in contact (``F > F_min``, or a positive force that has moved with the position, both
+up or both down, for ``excitation_samples`` samples in a row: a contact whose force is
+still below a threshold set for the sensor's noise, which noise moves that way only by
+a chance of ``2^-excitation_samples``), with the position's spread over the last
 ``excitation_samples`` samples (an exponentially weighted standard deviation) above
 ``x_min`` (the encoder's resolution, or its noise), and with the position moved since
 the previous sample (at rest, a force that drifts says nothing of the stiffness);
@@ -116,6 +119,8 @@ class EstimatorState:
     x_mean: Any = math.nan  # exponentially weighted mean of x
     x_var: Any = 0.0  # and its variance
     x_last: Any = math.nan  # the previous sample's position
+    F_last: Any = math.nan  # and force
+    rises: Any = 0  # samples in a row in which force and position moved together
     residual_var: Any = 0.0  # weighted variance of the prediction errors
     weight: Any = 0.0  # sum of the forgetting weights of the updates
     informed: Any = False
@@ -168,8 +173,11 @@ def estimate(p: EstimatorParams, s: Any, F: Any, x: Any, v: Any) -> Any:
     s.x_mean = x_mean + a * d
     s.x_var = (1.0 - a) * (s.x_var + a * d * d)
     moved = x != s.x_last
-    s.x_last = x
-    informed = (p.F_min < F) & (s.x_var > p.x_min * p.x_min) & moved
+    together = ((F - s.F_last) * (x - s.x_last) > 0.0) & (F > 0.0)  # nan at first: False
+    s.rises = select(together, s.rises + 1, 0)
+    s.x_last, s.F_last = x, F
+    contact = (p.F_min < F) | (s.rises >= p.excitation_samples)
+    informed = contact & (s.x_var > p.x_min * p.x_min) & moved
     if isinstance(informed, bool | np.bool_):
         s.informed = bool(informed)
         if informed:

@@ -42,7 +42,8 @@ freezes, and its bound drifts up: slower, never less stable).
 
 Units: ``dt`` and ``tau`` s, ``kappa`` and ``sigmas`` 1, ``K_m``, ``k_min``, ``k_max``
 force per length (lb/in or N/m), ``F_min`` force, ``x_min`` length; the estimator's
-forgetting ``lam`` per sample and its ``excitation_samples``.
+forgetting's ``memory`` s (``memory / dt`` samples, whatever the period) and its
+``excitation_samples``.
 """
 
 from __future__ import annotations
@@ -70,8 +71,11 @@ class UniformParams:
     ``tau``: the integral's time constant, ``kappa``: the proportional share (force per
     force); ``K_m``: the servo's position-loop stiffness; ``k_min``, ``k_max``: the
     stiffness range the law is built for (``k_max``, the stiffest, is the start);
-    ``sigmas``: how many standard errors above the estimate ``k_s`` is taken; ``lam``,
-    ``F_min``, ``x_min``, ``excitation_samples``: the estimator's
+    ``sigmas``: how many standard errors above the estimate ``k_s`` is taken;
+    ``memory`` (s): the estimator's forgetting, ``lam = 1 - dt / memory`` per sample, so
+    that it forgets in the same time at every period (a memory counted in samples, 200
+    at 1 ms, took 2 s at 10 ms to follow a stiffness jump, long enough for the loop to
+    go unstable); ``F_min``, ``x_min``, ``excitation_samples``: the estimator's
     (:class:`compliant.control.EstimatorParams`).
     """
 
@@ -82,7 +86,7 @@ class UniformParams:
     tau: float = 0.4
     kappa: float = 0.8
     sigmas: float = 2.0
-    lam: float = 0.995
+    memory: float = 0.2
     F_min: float = 0.1
     x_min: float = 1e-6
     excitation_samples: int = 20
@@ -90,9 +94,14 @@ class UniformParams:
     def __post_init__(self) -> None:
         check_params(
             self,
-            positive=("dt", "K_m", "k_min", "k_max", "tau", "lam", "x_min"),
+            positive=("dt", "K_m", "k_min", "k_max", "tau", "memory", "x_min"),
             nonnegative=("kappa", "sigmas", "F_min"),
         )
+        if not np.all(np.asarray(self.memory) > self.dt):
+            raise ValueError(
+                f"UniformParams: memory ({self.memory!r} s) must exceed the period dt "
+                f"({self.dt!r} s): the estimator forgets 1 - dt / memory per sample"
+            )
         if not np.all(np.asarray(self.k_min) <= self.k_max):
             raise ValueError(
                 f"UniformParams: k_min ({self.k_min!r}) must not exceed k_max ({self.k_max!r})"
@@ -102,7 +111,7 @@ class UniformParams:
     def estimator(self) -> EstimatorParams:
         """The estimator's parameters: its guess ``k_max``, with a prior variance ``k_max^2``."""
         return EstimatorParams(
-            lam=self.lam,
+            lam=1.0 - self.dt / self.memory,
             P0=self.k_max**2,
             excitation_samples=self.excitation_samples,
             k_e0=self.k_max,
