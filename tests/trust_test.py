@@ -823,12 +823,11 @@ def test_a_figure_that_fails_to_draw_is_said_and_the_run_is_kept(tmp_path, monke
 
 
 def test_a_stable_run_that_never_reaches_its_setpoint_exits_1_and_says_so(tmp_path):
-    """The uniform law on 1 lb/in without sensor noise: never informed, its force is at
-    0.05 lbf of 10 after 20 s; the verdict said stable and the run exited 0 (issue 26)."""
-    args = ["run", "uniform", "--out", str(tmp_path / "u"), "--no-plot"]
-    soft = ["--set", "environment.changes=[]", "--set", "duration=20.0"]
-    soft += ["--set", "environment.k_en=1", "--set", "sensor.noise_std=0.0"]
-    result = CliRunner().invoke(cli, [*args, *soft])
+    """The adaptive PI of paper-6.1 with half its integral gain is stable and short of its
+    setpoint when the run ends; the verdict said stable and the run exited 0 (issue 26:
+    its example, the uniform law on 1 lb/in without noise, now reaches)."""
+    args = ["run", "paper-6.1", "--out", str(tmp_path / "u"), "--no-plot"]
+    result = CliRunner().invoke(cli, [*args, "--set", "controller.k_i=0.05"])
     assert result.exit_code == 1, result.output
     assert "verdict: stable, but NOT REACHED" in result.output
     v = json.loads((tmp_path / "u" / "summary.json").read_text())["verdict"]
