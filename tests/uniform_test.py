@@ -25,7 +25,7 @@ RATIOS = (0.01, 0.1, 1.0, 10.0, 100.0)  # true over assumed stiffness
 
 
 def law(**values):
-    return UniformParams(dt=DT, K_m=K_M, k_min=1.0, k_max=1e5, **values)
+    return UniformParams(dt=DT, K_m=K_M, b=B, k_min=1.0, k_max=1e5, **values)
 
 
 def loop_stable(p, k_e, r):
@@ -107,7 +107,14 @@ def test_its_inputs_and_bad_values():
     with pytest.raises(ValueError, match="position x"):
         Uniform(law()).step(10.0, 1.0, math.nan, 0.0)
     with pytest.raises(ValueError, match="k_min"):
-        UniformParams(dt=DT, K_m=K_M, k_min=10.0, k_max=1.0)
+        UniformParams(dt=DT, K_m=K_M, b=B, k_min=10.0, k_max=1.0)
+    for delay in (-1, 1.5, True):
+        with pytest.raises(ValueError, match="delay must be an integer >= 0"):
+            law(delay=delay)
+    with pytest.raises(ValueError, match=r"memory .* must exceed the period"):
+        law(memory=DT)
+    with pytest.raises(ValueError, match="b must be"):
+        UniformParams(dt=DT, K_m=K_M, b=0.0, k_min=1.0, k_max=1e5)
 
 
 def test_uniformity_5_decades_on_a_sample_of_its_grid():
@@ -149,19 +156,24 @@ def test_an_estimate_no_surface_has_schedules_the_safe_end_not_the_aggressive_on
     """Issue 26, case 1: 1000 lb/in jumping x100 at constant penetration (the force x100
     within a sample) drives the estimate to -1e6 lb/in. (U2) clamped its negative upper
     bound to k_min = 1, the largest gains: x_f ran to -783 in, contact lost for 10 s. An
-    estimate below 0 now schedules k_max: the command stays within an inch and contact
-    comes back within 2.5 s."""
+    upper bound below 0 (no surface is consistent with the data) now schedules k_max: the
+    command stays within an inch and contact comes back within 2.5 s. A negative estimate
+    whose upper bound is positive (a soft surface's, wandering by its noise) is a soft
+    surface: k_min at most."""
     from compliant.scenarios import load, run
 
     sets = ["environment.changes=[]", "duration=20.0", "environment.k_en=1000"]
     sets += ["environment.jump_ratio=100.0", "environment.jump_time=10.0"]
     r = run(load("uniform", [*sets, "environment.keep_force=false"]))
     assert np.min(r["k_e_hat"]) < 0  # the estimate the data cannot support
-    negative = r["k_e_hat"] <= 0
-    assert np.all(r["k_s"][negative] == r["k_s"][0])  # k_max, the start's
     assert np.max(np.abs(r["x_f"])) < 1.0
     lost = (r["F"] <= 0) & (r["t"] > 10.0)
     assert lost.sum() * 0.001 < 2.5 and abs(r["F"][-1] - 10.0) < 0.1
+    c = Uniform(law())  # a force that falls as the tool moves in: a negative stiffness
+    for i in range(200):
+        c.step(10.0, 5.0 - 100.0 * 1e-4 * i, 1e-4 * i, 0.1)
+    s = c.state
+    assert s.k_e_hat + 2.0 * s.k_e_sigma < 0 and s.k_s == 1e5  # k_max, not k_min
 
 
 ISSUE_26 = ["environment.changes=[]", "duration=20.0"]
@@ -178,7 +190,7 @@ def test_a_jump_at_a_10_ms_period_is_followed_in_the_estimates_own_time():
     assert verdict["stable"] and verdict["reached"], verdict["problems"]
     assert np.max(np.abs(r["F"][r.t > 10.0] - 10.0)) < 0.5
     assert law(memory=0.2).estimator.lam == pytest.approx(0.995)  # 1 ms: as before
-    assert UniformParams(dt=0.01, K_m=K_M, k_min=1.0, k_max=1e5).estimator.lam == 0.95
+    assert UniformParams(dt=0.01, K_m=K_M, b=B, k_min=1.0, k_max=1e5).estimator.lam == 0.95
 
 
 def test_without_sensor_noise_a_soft_contact_is_learnt_from_the_forces_rise():
@@ -191,3 +203,19 @@ def test_without_sensor_noise_a_soft_contact_is_learnt_from_the_forces_rise():
     assert verdict["stable"] and verdict["reached"], verdict["problems"]
     assert r["k_s"][-1] < 2.0  # the soft surface, learnt
     assert r.summary()["max_abs_error_second_half"] < 0.1
+
+
+def test_a_damped_soft_contact_holds_its_force_without_a_limit_cycle():
+    """Issue 26, case 3: 1 lb/in with 1000 lb s/in. The proportional part's loop through
+    the damper crossed over far beyond what a 1 ms loop one sample late can hold: a
+    limit cycle at 166 Hz, +-11%. Scheduled on the damping it identifies (U2c), the law
+    keeps that crossover at (pi/6) / ((delay + 1/2) dt): within 3% over the last 2 s."""
+    r = run(load("uniform", [*ISSUE_26, "environment.k_en=1", "environment.c_e=1000.0"]))
+    verdict = r.summary()["verdict"]
+    assert verdict["stable"] and verdict["reached"], verdict["problems"]
+    tail = r["F"][r.t > 18.0]
+    assert np.all(np.abs(tail - 10.0) < 0.3), (tail.min(), tail.max())
+    c = r["c_e_hat"][r.t > 2.0]
+    assert np.median(c) > 300.0  # the damping, identified (1000 while moving in, 0 out)
+    crossover = 0.8 * B * np.maximum(r["c_e_hat"], 0.0) / r["k_s"]
+    assert np.all(crossover <= (math.pi / 6) / (1.5 * DT) * (1 + 1e-12))

@@ -79,7 +79,8 @@ class EstimatorParams:
     square of force per length: little trust in the initial guesses ``k_e0``, ``c_e0``,
     and room to forget), the origin ``x_0``, the contact threshold ``F_min``, the excitation
     threshold ``x_min`` over ``excitation_samples``; ``damping`` whether ``c_e`` is
-    estimated."""
+    estimated, with the initial variance ``P0_c`` (the square of damping's units; ``P0``
+    if None)."""
 
     lam: float = 0.995
     P0: float = 1e9
@@ -90,9 +91,13 @@ class EstimatorParams:
     F_min: float = 0.1
     x_min: float = 1e-6
     damping: bool = False
+    P0_c: float | None = None
 
     def __post_init__(self) -> None:
         check_params(self, positive=("lam", "P0", "k_e0", "x_min"), nonnegative=("c_e0", "F_min"))
+        P0_c = self.P0_c
+        if P0_c is not None and not (np.all(np.isfinite(P0_c)) and np.all(np.asarray(P0_c) > 0)):
+            raise ValueError(f"EstimatorParams.P0_c must be a finite number > 0, got {P0_c!r}")
         if not np.all(np.asarray(self.lam) <= 1.0):
             raise ValueError(f"EstimatorParams.lam must be <= 1, got {self.lam!r}")
         n = self.excitation_samples
@@ -157,7 +162,7 @@ def initial_state(p: EstimatorParams, state: Any) -> None:
     state.c = p.c_e0 if p.damping else 0.0
     state.P_kk = state.P_oo = p.P0
     state.k_e_sigma = p.P0**0.5
-    state.P_cc = p.P0 if p.damping else 0.0
+    state.P_cc = (p.P0 if p.P0_c is None else p.P0_c) if p.damping else 0.0
 
 
 _BLANK = EstimatorState()

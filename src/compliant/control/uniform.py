@@ -11,17 +11,30 @@ the position loop's stiffness ``K_m``)::
 
 (the rate is integrated, so a change of ``k_s`` moves no command at once). The stiffness
 comes from :class:`compliant.control.EnvironmentEstimator` (recursive least squares with
-forgetting on the measured force and the tool's measured position), taken at its upper
-confidence bound, never above ``k_max`` unless the estimate itself is, never below
-``k_min``::
+forgetting on the measured force and the tool's measured position and velocity, the
+contact's damping ``c_e_hat`` estimated with it), taken at its upper confidence bound,
+never above ``k_max`` unless the estimate itself is, never below ``k_min``, nor below
+what the contact's damping asks (``k_c``, below)::
 
-    k_s = max(min(k_e_hat + sigmas k_e_sigma, k_max), k_e_hat, k_min)     (U2)
+    k_s = max(min(k_e_hat + sigmas k_e_sigma, k_max), k_e_hat, k_min, k_c)     (U2)
 
-and ``k_s = k_max`` wherever ``k_e_hat <= 0``: an estimate no surface has (a force that
-jumped within a sample, say) is no knowledge, and falls back to the safe end, never to
-``k_min``'s largest gains. Before the estimate has data (``k_e_sigma`` is the prior's,
-``k_max``), and wherever it is uncertain, ``k_s = k_max``: the smallest gains, the worst
-case, are the start.
+and ``k_s = k_max`` wherever the upper bound ``k_e_hat + sigmas k_e_sigma <= 0``: a
+stiffness no surface has (a force that jumped within a sample, say) is no knowledge,
+and falls back to the safe end, never to ``k_min``'s largest gains. Before the estimate
+has data (``k_e_sigma`` is the prior's, ``k_max``), and wherever it is uncertain,
+``k_s = k_max``: the smallest gains, the worst case, are the start.
+
+**Damping.** On a damped contact the force answers the command's rate: above the servo's
+bandwidth the proportional part's loop is an integrator, ``kappa b c_e / (k_s s)``, whose
+crossover a sampled loop with ``delay`` samples of measurement delay and the hold
+(together ``(delay + 1/2) dt``) bounds: 60 degrees of phase margin ask for
+``kappa b c_e / k_s <= (pi/6) / ((delay + 1/2) dt)``, so::
+
+    k_c = kappa b max(c_e_hat, 0) (delay + 1/2) dt / (pi/6)                (U2c)
+
+(1 lb/in with 1000 lb s/in, a viscous foam: without it the loop limit-cycled at 166 Hz,
++-11%; with it the force holds within 3%). The damping only ever raises ``k_s``: the
+gains fall, the loop slows, never the other way.
 
 **Stability (docs/uniformity.md).** On the servo (1) in contact with a spring ``k_e``,
 with the law assuming ``k_s = k_e / r`` (``r > 1``: the surface is stiffer than assumed,
@@ -41,13 +54,15 @@ the period and the measurement delay (a sampled loop bounds the proportional gai
 freezes, and its bound drifts up: slower, never less stable).
 
 Units: ``dt`` and ``tau`` s, ``kappa`` and ``sigmas`` 1, ``K_m``, ``k_min``, ``k_max``
-force per length (lb/in or N/m), ``F_min`` force, ``x_min`` length; the estimator's
+force per length (lb/in or N/m), ``b`` 1/s^2, ``delay`` samples, ``F_min`` force,
+``x_min`` length; the estimator's
 forgetting's ``memory`` s (``memory / dt`` samples, whatever the period) and its
 ``excitation_samples``.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
@@ -61,7 +76,12 @@ from .linear import Condition, Linearisation, condition_25, make_condition, pid_
 if TYPE_CHECKING:
     from ..models import ServoAxisParams
 
-__all__ = ["Uniform", "UniformParams"]
+__all__ = ["DAMPING_PRIOR", "Uniform", "UniformParams"]
+
+#: The damping's prior standard deviation, as a time times ``k_max`` (s): 10 us, a damper
+#: that hardly counts even on the stiffest surface, so that a spring is not slowed by a
+#: third unknown; a damped contact's data lift it within a few samples.
+DAMPING_PRIOR = 1e-5
 
 
 @dataclass(frozen=True, slots=True)
@@ -69,7 +89,9 @@ class UniformParams:
     """Uniform force control (U1)-(U2) (module docstring).
 
     ``tau``: the integral's time constant, ``kappa``: the proportional share (force per
-    force); ``K_m``: the servo's position-loop stiffness; ``k_min``, ``k_max``: the
+    force); ``K_m``: the servo's position-loop stiffness, ``b``: its free-space gain
+    ``K_m / J_m`` (1/s^2), ``delay``: the samples by which the measured force is late
+    (for the damping's bound (U2c)); ``k_min``, ``k_max``: the
     stiffness range the law is built for (``k_max``, the stiffest, is the start);
     ``sigmas``: how many standard errors above the estimate ``k_s`` is taken;
     ``memory`` (s): the estimator's forgetting, ``lam = 1 - dt / memory`` per sample, so
@@ -81,8 +103,10 @@ class UniformParams:
 
     dt: float
     K_m: float
+    b: float
     k_min: float
     k_max: float
+    delay: int = 1
     tau: float = 0.4
     kappa: float = 0.8
     sigmas: float = 2.0
@@ -94,9 +118,13 @@ class UniformParams:
     def __post_init__(self) -> None:
         check_params(
             self,
-            positive=("dt", "K_m", "k_min", "k_max", "tau", "memory", "x_min"),
+            positive=("dt", "K_m", "b", "k_min", "k_max", "tau", "memory", "x_min"),
             nonnegative=("kappa", "sigmas", "F_min"),
         )
+        if not (isinstance(self.delay, int) and not isinstance(self.delay, bool)) or self.delay < 0:
+            raise ValueError(
+                f"UniformParams.delay must be an integer >= 0 (samples), got {self.delay!r}"
+            )
         if not np.all(np.asarray(self.memory) > self.dt):
             raise ValueError(
                 f"UniformParams: memory ({self.memory!r} s) must exceed the period dt "
@@ -109,7 +137,8 @@ class UniformParams:
 
     @property
     def estimator(self) -> EstimatorParams:
-        """The estimator's parameters: its guess ``k_max``, with a prior variance ``k_max^2``."""
+        """The estimator's parameters: its guess ``k_max``, with a prior variance ``k_max^2``;
+        the damping's guess 0, with a prior variance ``(k_max DAMPING_PRIOR)^2``."""
         return EstimatorParams(
             lam=1.0 - self.dt / self.memory,
             P0=self.k_max**2,
@@ -117,6 +146,8 @@ class UniformParams:
             k_e0=self.k_max,
             F_min=self.F_min,
             x_min=self.x_min,
+            damping=True,
+            P0_c=(self.k_max * DAMPING_PRIOR) ** 2,
         )
 
     def g(self, k: Any) -> Any:
@@ -156,14 +187,14 @@ class Uniform(Compensator):
     Inputs: the setpoint ``F_r``, the measured force ``F``, the tool's measured position
     ``x`` along the axis from the nominal surface (penetration) and its velocity ``v``.
 
-    >>> c = Uniform(UniformParams(dt=0.001, K_m=1e4, k_min=1.0, k_max=1e5))
+    >>> c = Uniform(UniformParams(dt=0.001, K_m=1e4, b=25.0, k_min=1.0, k_max=1e5))
     >>> round(c.step(10.0, 0.0, 0.0, 0.0) * 1e4, 4), c.state.k_s  # no data: k_max; 1e-4 in
     (0.8, 100000.0)
     """
 
     mode = "admittance"
     inputs = ("F_r", "F", "x", "v")
-    signal_names = ("e", "k_e_hat", "k_e_sigma", "k_s", "x_f")
+    signal_names = ("e", "k_e_hat", "k_e_sigma", "c_e_hat", "k_s", "x_f")
     gains = ("k_e_hat", "k_s")
     integrals = ("integral",)
 
@@ -190,8 +221,11 @@ class Uniform(Compensator):
         k_s = select(upper < p.k_max, upper, p.k_max)
         k_s = select(s.k_e_hat > k_s, s.k_e_hat, k_s)  # stiffer than k_max: the data say so
         k_s = select(k_s > p.k_min, k_s, p.k_min)
-        # an estimate no surface has (below 0) is no knowledge: the safe end, k_max
-        s.k_s = select(s.k_e_hat > 0.0, k_s, p.k_max)
+        c_e = select(s.c_e_hat > 0.0, s.c_e_hat, 0.0)
+        k_c = p.kappa * p.b * c_e * (p.delay + 0.5) * p.dt / (math.pi / 6.0)  # (U2c)
+        k_s = select(k_c > k_s, k_c, k_s)
+        # a stiffness no surface has (below 0) is no knowledge: the safe end, k_max
+        s.k_s = select(upper > 0.0, k_s, p.k_max)
         g = p.g(s.k_s)
         rate = e / (p.tau * g)
         if s.steps:
