@@ -12,6 +12,7 @@ from compliant.analysis import sampled_poles
 from compliant.campaign import load_campaign
 from compliant.campaign.runner import run_chunk
 from compliant.control import ControlStage, Uniform, UniformParams
+from compliant.control.linear import Linearisation, pid_fraction
 from compliant.control.stage import _SIGNATURES
 from compliant.models import ForceSensor, ForceSensorParams, ServoAxis, Surface, SurfaceParams
 from compliant.scenarios import load, run
@@ -219,3 +220,30 @@ def test_a_damped_soft_contact_holds_its_force_without_a_limit_cycle():
     assert np.median(c) > 300.0  # the damping, identified (1000 while moving in, 0 out)
     crossover = 0.8 * B * np.maximum(r["c_e_hat"], 0.0) / r["k_s"]
     assert np.all(crossover <= (math.pi / 6) / (1.5 * DT) * (1 + 1e-12))
+
+
+def _sampled_stable(k_e, r, dt, delay):
+    """compliant.analysis's sampled loop on the law's gains frozen at ``k_s = k_e / r``."""
+    p = UniformParams(dt=dt, K_m=K_M, b=B, k_min=1.0, k_max=1e5)
+    k_s = k_e / r
+    law_s = Linearisation(*pid_fraction(p.kappa / k_s, 1.0 / (p.tau * p.g(k_s)), 0, 1), "", "")
+    return np.max(np.abs(sampled_poles(SERVO, law_s, k_e, dt, delay=delay))) < 1.0
+
+
+@pytest.mark.parametrize("dt", [0.001, 0.002, 0.005, 0.01])
+@pytest.mark.parametrize("delay", [0, 1, 2])
+def test_the_sampled_loop_tolerates_the_stiffness_ratio_docs_uniformity_states(dt, delay):
+    """docs/uniformity.md: on the paper's servo, the sampled loop with the gains frozen at
+    ``k_s = k_e / r`` is stable for ``r`` up to ``0.69 / ((1 + 2 delay) dt)`` at least
+    (up to 12% more on stiff surfaces at long periods), whatever the stiffness, and so for
+    every ``r <= 1``, where (U2) schedules on data consistent with the surface (its upper
+    bound: ``k_s >= k_e``); unstable beyond. Found by bisection on compliant.analysis's
+    poles at 1, 1e3 and 1e5 lb/in."""
+    stated = 0.69 / ((1 + 2 * delay) * dt)
+    for k_e in (1.0, 1e3, 1e5):
+        assert all(_sampled_stable(k_e, r, dt, delay) for r in (1e-5, 1e-2, 1.0))
+        lo, hi = 0.0, 6.0  # log10 r
+        for _ in range(25):
+            mid = (lo + hi) / 2
+            lo, hi = (mid, hi) if _sampled_stable(k_e, 10**mid, dt, delay) else (lo, mid)
+        assert 0.99 * stated <= 10**lo <= 1.13 * stated

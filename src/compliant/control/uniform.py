@@ -48,10 +48,12 @@ too high. With the estimate right, ``b'`` (which the series ``K_m`` keeps within
 factor 2 of ``b`` for ``k_e < K_m``) is the only stiffness left in the response, and the
 proportional share ``kappa K_m/(K_m + k_e)`` fades where the surface is stiffer than
 the servo, whose resonance is lightly damped there (``a / (2 sqrt(b'))``). Its limits:
-the period and the measurement delay (a sampled loop bounds the proportional gain
-``r kappa K_m/(K_m + k_e)``, far beyond the gains here at 1 ms), a servo whose ``a`` and
-``K_m`` are not what the law is told, and the excitation the estimate needs (at rest it
-freezes, and its bound drifts up: slower, never less stable).
+the period and the measurement delay (the sampled loop is stable for ``r`` up to
+``0.69 / ((1 + 2 delay) dt)`` on the paper's servo, 230 at 1 ms one sample late, 23 at
+10 ms: every ``r <= 1`` that (U2) schedules on consistent data, but not a x100 jump at
+10 ms before the estimate follows it), a servo whose ``a``, ``b`` and ``K_m`` are not
+what the law is told, and the excitation the estimate needs (at rest it freezes, and its
+bound drifts up: slower, never less stable).
 
 Units: ``dt`` and ``tau`` s, ``kappa`` and ``sigmas`` 1, ``K_m``, ``k_min``, ``k_max``
 force per length (lb/in or N/m), ``b`` 1/s^2, ``delay`` samples, ``F_min`` force,
