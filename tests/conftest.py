@@ -101,22 +101,34 @@ def rrd_scalars():
 
 @pytest.fixture
 def silent_host():
-    """``silent_host(port)``: a context in which 127.0.0.1:``port`` accepts connections
-    and never answers (a host that is not the robot, or a frozen one)."""
+    """``silent_host(port, how)``: a context in which 127.0.0.1:``port`` accepts
+    connections and is not a robot: ``"silent"`` never answers (a frozen host),
+    ``"close"`` reads what comes and closes, ``"garbage"`` answers something else."""
     import contextlib
     import socket
     import threading
 
     @contextlib.contextmanager
-    def serve(port):
-        server = socket.create_server(("127.0.0.1", port), reuse_port=False)
+    def serve(port, how="silent"):
+        server = socket.create_server(("127.0.0.1", port))
         held, stop = [], threading.Event()
 
         def accept():
             server.settimeout(0.1)
             while not stop.is_set():
                 with contextlib.suppress(TimeoutError):
-                    held.append(server.accept()[0])  # held open, never read
+                    client = server.accept()[0]
+                    if how == "silent":
+                        held.append(client)  # held open, never read
+                        continue
+                    with contextlib.suppress(OSError):
+                        client.settimeout(1.0)
+                        client.recv(64)
+                        if how == "garbage":
+                            client.sendall(b"HTTP/1.1 400 Bad Request\r\n\r\n")
+                            held.append(client)
+                            continue
+                    client.close()
 
         thread = threading.Thread(target=accept, daemon=True)
         thread.start()

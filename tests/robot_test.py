@@ -220,12 +220,22 @@ def test_an_unreachable_host_is_refused_within_seconds(tmp_path):
 
 
 @needs_sim
-def test_a_host_that_accepts_and_never_answers_is_refused_within_seconds(tmp_path, silent_host):
-    with silent_host(1337):  # libfranka alone waits about 60 s for an answer
+@pytest.mark.parametrize(
+    ("how", "said"),
+    [
+        ("silent", "sends no answer within 3 s"),
+        ("close", "closes the connection without answering"),
+        ("garbage", "answers, but not in the robot's protocol"),
+    ],
+)
+def test_a_host_that_is_not_a_robot_is_refused_within_seconds(how, said, tmp_path, silent_host):
+    """libfranka alone waits about 60 s on a silent host or one that closes, and hangs on
+    one that answers something else."""
+    with silent_host(1337, how):
         start = time.perf_counter()
         message = refused(*ROBOT, "franka-press", "--out", tmp_path)
         assert time.perf_counter() - start < 15.0
-    assert "port 1337 accepts a connection but nothing answers" in message
+    assert f"port 1337 accepts a connection but {said}" in message
     assert not list(tmp_path.iterdir())
 
 

@@ -773,6 +773,11 @@ def test_a_long_run_not_on_a_terminal_says_how_far_it_is(tmp_path, monkeypatch):
     assert result.exit_code == 0, result.output
     said = [line for line in result.output.splitlines() if "s simulated" in line]
     assert said == [f"paper-6.1: {t} of 10.0 s simulated" for t in ("0.0", "4.1", "5.0", "9.1")]
+    sweep = 'sweep={"duration"=[1.0, 2.0]}'  # cases of their own lengths
+    args = ["run", "paper-6.1", "--out", str(tmp_path / "d"), "--no-plot", "--set", sweep]
+    result = CliRunner().invoke(cli, args)
+    said = [line for line in result.output.splitlines() if "s simulated" in line]
+    assert said == [f"paper-6.1: {t} of 3.0 s simulated" for t in ("0.0", "1.0")]
 
 
 def test_a_value_bad_only_in_a_later_chunk_is_refused_before_any_runs(tmp_path):

@@ -140,13 +140,17 @@ def test_a_cb3_at_125_hz_presses_at_its_rate(tmp_path):
 
 
 @needs_client
-def test_a_host_that_accepts_and_never_answers_is_refused_within_seconds(tmp_path, silent_host):
+@pytest.mark.parametrize(
+    ("how", "said"),
+    [("silent", "sends no answer within 3 s"), ("garbage", "answers, but not in the robot's")],
+)
+def test_a_host_that_is_not_a_robot_is_refused_within_seconds(how, said, tmp_path, silent_host):
     """ur_rtde alone waits on such a host for longer than a user does (past 20 s)."""
-    with silent_host(30004):
+    with silent_host(30004, how):
         start = time.perf_counter()
         command = [*COMPLIANT, *ROBOT, "ur-press", "--out", str(tmp_path)]
         done = subprocess.run(command, capture_output=True, text=True, timeout=60)
         assert time.perf_counter() - start < 15.0
     assert done.returncode == 2 and len(done.stderr.strip().splitlines()) == 1, done.stderr
-    assert "port 30004 accepts a connection but nothing answers" in done.stderr
+    assert f"port 30004 accepts a connection but {said}" in done.stderr
     assert not list(tmp_path.iterdir())

@@ -20,6 +20,7 @@ import click
 
 from .scenarios import ScenarioError, builtin_names, load, run_cases, summarize
 from .scenarios.conditioning import AMPLIFICATION_LIMIT, conditioning
+from .scenarios.runner import case_scenarios
 from .sim import SimulationDivergedError
 
 __all__ = ["main"]
@@ -159,10 +160,10 @@ def run_command(
         _require_view()  # refused before the run, not after it
     loaded = load(scenario, overrides)
     claim(out, "run", now=False)  # a bad --out is refused before the run
-    count = len(loaded.sweep[1]) if loaded.sweep else 1
-    duration = loaded.duration
-    with reporting(loaded.name, count * duration, "s simulated") as at:
-        cases = run_cases(loaded, lambda case, t: at(case * duration + t))
+    durations = [case.duration for _, case in case_scenarios(loaded)]
+    before = [sum(durations[:i]) for i in range(len(durations))]
+    with reporting(loaded.name, sum(durations), "s simulated") as at:
+        cases = run_cases(loaded, lambda case, t: at(before[case] + t))
     key = loaded.sweep[0] if loaded.sweep else None
     summary = summarize(loaded, cases)
     checks = [conditioning(c.scenario, base=c.result) for c in cases] if check else []

@@ -81,7 +81,7 @@ if TYPE_CHECKING:
 __all__ = ["DAMPING_PRIOR", "Uniform", "UniformParams"]
 
 #: The damping's prior standard deviation, as a time times ``k_max`` (s): 10 us, a damper
-#: that hardly counts even on the stiffest surface, so that a spring is not slowed by a
+#: that hardly counts even on the stiffest surface, so that a spring is slowed less by a
 #: third unknown; a damped contact's data lift it within a few samples.
 DAMPING_PRIOR = 1e-5
 

@@ -35,6 +35,17 @@ def hello(sock: socket.socket) -> bytes:
     return struct.pack("<IIIHH", 0, 0, 16, 0, sock.getsockname()[1])
 
 
+def _connect_reply(data: bytes) -> bool:
+    """Whether ``data`` is the header of libfranka's Connect reply: command 0, id 0, a
+    size that holds the header (12 bytes) and a status."""
+    command, command_id, size = struct.unpack("<III", data)
+    return command == 0 and command_id == 0 and 12 < size < 1024
+
+
+#: What the Connect reply's first bytes must be (:func:`require_answer`).
+REPLY = (12, _connect_reply)
+
+
 class Franka:
     """The :class:`compliant.robot.loop.Robot` of a Franka arm (FR3 or Panda) at ``host``.
 
@@ -52,7 +63,7 @@ class Franka:
         self._plf = plf
         self.host, self.dry_run = host, dry_run
         config = plf.RealtimeConfig.kIgnore if realtime == "ignore" else plf.RealtimeConfig.kEnforce
-        require_answer(host, FRANKA_PORT, hello)
+        require_answer(host, FRANKA_PORT, hello, REPLY)
         try:
             self._robot = plf.Robot(host, config)
         except Exception as exc:  # libfranka's own exceptions: one line

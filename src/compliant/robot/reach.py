@@ -21,13 +21,15 @@ def require_answer(
     host: str,
     port: int,
     hello: Callable[[socket.socket], bytes],
+    reply: tuple[int, Callable[[bytes], bool]],
     timeout: float = CONNECT_SECONDS,
 ) -> None:
     """Refuse, in one line and within ``timeout`` s, a ``host`` where nothing listens on
     ``port`` (a refused connection is tried again until then: a robot or simulator
     starting up), or where what listens does not answer ``hello(sock)``, the first
-    message of the robot's protocol. Any reply, or the host closing the connection, is
-    an answer: what it means is the client library's to judge."""
+    message of the robot's protocol, with the first ``reply[0]`` bytes of the robot's
+    reply (``reply[1](data)`` says whether they are): silent, closing the connection, or
+    answering something else (the libraries wait a minute or more on each)."""
     deadline = time.monotonic() + timeout
     while True:
         left = deadline - time.monotonic()
@@ -40,15 +42,26 @@ def require_answer(
                     f"--host {host}: no robot answers on port {port} ({exc})"
                 ) from None
             time.sleep(0.2)
+    size, valid = reply
+    data, problem = b"", ""
     with sock:
         try:
             sock.sendall(hello(sock))
-            sock.settimeout(max(deadline - time.monotonic(), 0.5))
-            sock.recv(1)
+            while len(data) < size:
+                sock.settimeout(max(deadline - time.monotonic(), 0.5))
+                chunk = sock.recv(size - len(data))
+                if not chunk:
+                    problem = "closes the connection without answering"
+                    break
+                data += chunk
         except TimeoutError:
-            raise ValueError(
-                f"--host {host}: port {port} accepts a connection but nothing answers the "
-                f"robot's handshake within {timeout:g} s (is it the robot's address?)"
-            ) from None
-        except OSError:  # reset by the host: an answer
-            pass
+            problem = f"sends no answer within {timeout:g} s"
+        except OSError as exc:
+            problem = f"drops the connection ({exc})"
+    if not problem and not valid(data):
+        problem = "answers, but not in the robot's protocol"
+    if problem:
+        raise ValueError(
+            f"--host {host}: port {port} accepts a connection but {problem} to the robot's "
+            "handshake (is it the robot's address?)"
+        )

@@ -42,6 +42,16 @@ def hello(sock: Any) -> bytes:
     return rtde.message(rtde.REQUEST_PROTOCOL_VERSION, struct.pack(">H", 2))
 
 
+def _version_reply(data: bytes) -> bool:
+    """Whether ``data`` is the header of RTDE's reply to ``V``: a size and the type ``V``."""
+    size, kind = struct.unpack(">HB", data)
+    return kind == rtde.REQUEST_PROTOCOL_VERSION and 3 < size < 64
+
+
+#: What the reply's first bytes must be (:func:`require_answer`).
+REPLY = (3, _version_reply)
+
+
 def pose_matrix(pose: Any) -> np.ndarray:
     """A UR pose ``(x, y, z, rx, ry, rz)`` (m, rotation vector in rad) as a 4x4 transform."""
     p = np.asarray(pose, dtype=float)
@@ -71,7 +81,7 @@ class UR:
 
         self.host, self.dry_run = host, dry_run
         self.period = 1.0 / frequency
-        require_answer(host, RTDE_PORT, hello)
+        require_answer(host, RTDE_PORT, hello, REPLY)
         try:
             self._receive = rtde_receive.RTDEReceiveInterface(host, frequency)
             self._control = None if dry_run else rtde_control.RTDEControlInterface(host, frequency)

@@ -191,15 +191,19 @@ def run_cases(
     Every case is validated before the first one runs; a case that diverges keeps what
     it recorded up to then. ``progress`` is told the case's index and its simulated time
     (s) every few thousand samples."""
-    if scenario.sweep is None:
-        cases = [(None, scenario)]
-    else:
-        key, values = scenario.sweep
-        cases = [(value, with_values(scenario, {key: value})) for value in values]
     return [
         Case(value, case, _recorded(case, None if progress is None else partial(progress, i)))
-        for i, (value, case) in enumerate(cases)
+        for i, (value, case) in enumerate(case_scenarios(scenario))
     ]
+
+
+def case_scenarios(scenario: Scenario) -> list[tuple[Any, Scenario]]:
+    """``(value, scenario)`` for each value of the scenario's sweep, or ``(None,
+    scenario)`` without one."""
+    if scenario.sweep is None:
+        return [(None, scenario)]
+    key, values = scenario.sweep
+    return [(value, with_values(scenario, {key: value})) for value in values]
 
 
 def _recorded(scenario: Scenario, progress: Callable[[float], None] | None) -> Result:

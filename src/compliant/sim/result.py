@@ -42,9 +42,9 @@ class Result:
         return self.columns[name][(t >= t0 - 1e-12) & (t <= t1 + 1e-12)]
 
     def to_csv(self, path: str | Path, *, extra: dict[str, Any] | None = None) -> None:
-        """Write the columns with a header row (``extra``: constant columns put first).
-        Every number is written in its shortest form that reads back to the same double
-        (Arrow's writer, about 5 times Python's)."""
+        """Write the columns with a header row (``extra``: constant columns put first),
+        lines ending in LF. Every number reads back to the same double (Arrow's writer,
+        about 5 times Python's)."""
         import pyarrow as pa
         import pyarrow.csv as pacsv
 
@@ -54,7 +54,7 @@ class Result:
         arrays += [pa.array(np.asarray(c, dtype=float)) for c in self.columns.values()]
         table = pa.Table.from_arrays(arrays, names=[f"c{i}" for i in range(len(arrays))])
         with open(path, "w", newline="") as f:
-            csv.writer(f).writerow([*extra, *self.columns])
+            csv.writer(f, lineterminator="\n").writerow([*extra, *self.columns])
         with open(path, "ab") as f:
             options = pacsv.WriteOptions(include_header=False, quoting_style="needed")
             pacsv.write_csv(table, f, options)
