@@ -114,6 +114,8 @@ def test_its_inputs_and_bad_values():
             law(delay=delay)
     with pytest.raises(ValueError, match=r"memory .* must exceed the period"):
         law(memory=DT)
+    with pytest.raises(ValueError, match=r"UniformParams\.excitation_samples must be an integer"):
+        law(excitation_samples=0)  # the estimator's check, named as the law's field
     with pytest.raises(ValueError, match="b must be"):
         UniformParams(dt=DT, K_m=K_M, b=0.0, k_min=1.0, k_max=1e5)
 

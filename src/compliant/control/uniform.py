@@ -136,6 +136,10 @@ class UniformParams:
             raise ValueError(
                 f"UniformParams: k_min ({self.k_min!r}) must not exceed k_max ({self.k_max!r})"
             )
+        try:  # the estimator's own checks, under this class's name
+            _ = self.estimator
+        except ValueError as exc:
+            raise ValueError(str(exc).replace("EstimatorParams.", "UniformParams.")) from None
 
     @property
     def estimator(self) -> EstimatorParams:
