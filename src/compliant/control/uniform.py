@@ -208,6 +208,8 @@ class Uniform(Compensator):
         self._estimator = params.estimator  # before the state is made
         super().__init__(params)
         self._h = params.dt / 2.0
+        # (U2c)'s k_c per unit of damping, s^-1: kappa b (delay + 1/2) dt / (pi/6)
+        self._k_per_c = params.kappa * params.b * (params.delay + 0.5) * params.dt / (math.pi / 6)
 
     def _initial_state(self) -> UniformState:
         state = UniformState()
@@ -228,7 +230,7 @@ class Uniform(Compensator):
         k_s = select(s.k_e_hat > k_s, s.k_e_hat, k_s)  # stiffer than k_max: the data say so
         k_s = select(k_s > p.k_min, k_s, p.k_min)
         c_e = select(s.c_e_hat > 0.0, s.c_e_hat, 0.0)
-        k_c = p.kappa * p.b * c_e * (p.delay + 0.5) * p.dt / (math.pi / 6.0)  # (U2c)
+        k_c = self._k_per_c * c_e  # (U2c)
         k_s = select(k_c > k_s, k_c, k_s)
         # a stiffness no surface has (below 0) is no knowledge: the safe end, k_max
         s.k_s = select(upper > 0.0, k_s, p.k_max)
