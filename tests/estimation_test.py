@@ -157,3 +157,43 @@ def test_a_force_below_the_threshold_that_rises_with_the_position_is_a_contact()
         pairs = zip(F, x, strict=True)
         assert not any((est.update(Fi, xi), est.state.informed)[1] for Fi, xi in pairs)
         assert est.state.k_e_hat == p.k_e0
+
+
+@pytest.mark.parametrize("ratio", [100.0, 0.01])
+def test_a_force_the_model_cannot_explain_resets_the_covariance(ratio):
+    """A tool sliding onto a material ``ratio`` times as stiff at the same depth: the force
+    jumps within a sample (not force-continuous). With ``reset_ratio = 1`` a rise of 100x
+    (990 lb against the 10 predicted) is no longer averaged with the old samples: the
+    estimate is within 2% of the new stiffness in a few samples, not after the forgetting's
+    900 or so; a fall to 1/100 (the force drops by 99%, less than the prediction) is left to the
+    forgetting, as is a force-continuous step (the test above, with the reset on)."""
+    t = np.arange(3000) * DT
+    x = 0.1 + 0.005 * np.sin(2 * np.pi * 2 * t)
+    jump = 2000
+    k = np.where(t < t[jump], 100.0, 100.0 * ratio)
+    F = k * x  # the surface at 0 for both materials
+    rng = np.random.default_rng(7)
+    F_meas = F + rng.normal(0, 0.05, t.size)
+    resetting = EnvironmentEstimator(EstimatorParams(lam=0.995, k_e0=10.0, reset_ratio=1.0))
+    k_hat = run(resetting, F_meas, x)
+    plain = run(EnvironmentEstimator(EstimatorParams(lam=0.995, k_e0=10.0)), F_meas, x)
+    assert np.all(np.abs(k_hat[1000:jump] / 100.0 - 1.0) < 0.02)  # before: the same surface
+    if ratio > 1.0:
+        assert resetting.state.resets == 1  # at the jump only, never on the noise
+        assert np.all(np.abs(k_hat[jump + 10 :] / k[-1] - 1.0) < 0.02)
+        late = np.flatnonzero(np.abs(plain / k - 1.0) >= 0.02)[-1] - jump
+        assert late > 500  # without: the old samples' weight, forgotten over 911 samples
+    else:
+        assert resetting.state.resets == 0
+        np.testing.assert_array_equal(k_hat, plain)
+
+
+def test_no_reset_on_a_force_continuous_step():
+    t = np.arange(4000) * DT
+    x = 0.05 + 5e-4 * np.sin(2 * np.pi * 2 * t)
+    jump = 2000
+    x_e = np.where(t < t[jump], 0.0, x[jump] - x[jump] / 100.0)
+    F = np.where(t < t[jump], 100.0, 1e4) * (x - x_e)
+    est = EnvironmentEstimator(EstimatorParams(lam=0.995, k_e0=10.0, reset_ratio=1.0))
+    run(est, F, x)
+    assert est.state.resets == 0

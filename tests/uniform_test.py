@@ -118,6 +118,10 @@ def test_its_inputs_and_bad_values():
         law(excitation_samples=0)  # the estimator's check, named as the law's field
     with pytest.raises(ValueError, match="b must be"):
         UniformParams(dt=DT, K_m=K_M, b=0.0, k_min=1.0, k_max=1e5)
+    for bad in (0.0, -1.0, math.nan):
+        with pytest.raises(ValueError, match=r"UniformParams\.reset_ratio must be"):
+            law(reset_ratio=bad)
+    assert law(reset_ratio=math.inf).estimator.reset_ratio == math.inf  # never resets
 
 
 def test_uniformity_5_decades_on_a_sample_of_its_grid():
@@ -157,21 +161,27 @@ def test_the_scheduled_stiffness_errs_on_the_stiff_side(k_e):
 
 def test_an_estimate_no_surface_has_schedules_the_safe_end_not_the_aggressive_one():
     """Issue 26, case 1: 1000 lb/in jumping x100 at constant penetration (the force x100
-    within a sample) drives the estimate to -1e6 lb/in. (U2) clamped its negative upper
-    bound to k_min = 1, the largest gains: x_f ran to -783 in, contact lost for 10 s. An
-    upper bound below 0 (no surface is consistent with the data) now schedules k_max: the
-    command stays within an inch and contact comes back within 2.5 s. A negative estimate
-    whose upper bound is positive (a soft surface's, wandering by its noise) is a soft
-    surface: k_min at most."""
+    within a sample) drove the estimate to -1e5 lb/in, and (U2) clamped its negative upper
+    bound to k_min = 1, the largest gains: x_f ran to -783 in, contact lost for 10 s. Now
+    the estimator resets its covariance on a force its model cannot explain (990 lb against
+    10 predicted): within 20% of the new 1e5 lb/in from 10 ms after the jump (without the
+    reset, off by 7 times and below 0), the command within 0.1 in (0.68 without), contact
+    back within 2.5 s. An upper bound below 0 schedules k_max; a negative estimate whose
+    upper bound is positive (a soft surface's, wandering by its noise) is a soft surface:
+    k_min at most."""
     from compliant.scenarios import load, run
 
     sets = ["environment.changes=[]", "duration=20.0", "environment.k_en=1000"]
     sets += ["environment.jump_ratio=100.0", "environment.jump_time=10.0"]
-    r = run(load("uniform", [*sets, "environment.keep_force=false"]))
-    assert np.min(r["k_e_hat"]) < 0  # the estimate the data cannot support
-    assert np.max(np.abs(r["x_f"])) < 1.0
+    sets += ["environment.keep_force=false"]
+    after = slice(10010, 10150)  # 10.01 to 10.15 s
+    r = run(load("uniform", sets))
+    assert np.max(np.abs(r["k_e_hat"][after] / 1e5 - 1.0)) < 0.2
+    assert np.max(np.abs(r["x_f"])) < 0.1
     lost = (r["F"] <= 0) & (r["t"] > 10.0)
     assert lost.sum() * 0.001 < 2.5 and abs(r["F"][-1] - 10.0) < 0.1
+    plain = run(load("uniform", [*sets, "controller.reset_ratio=1e9"]))
+    assert np.min(plain["k_e_hat"]) < 0 and np.max(np.abs(plain["x_f"])) > 0.5
     c = Uniform(law())  # a force that falls as the tool moves in: a negative stiffness
     for i in range(200):
         c.step(10.0, 5.0 - 100.0 * 1e-4 * i, 1e-4 * i, 0.1)

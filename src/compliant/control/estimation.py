@@ -39,7 +39,20 @@ otherwise the estimate freezes,
 ``informed`` says so, and nothing is forgotten. While it learns, forgetting is skipped
 at any sample where it would lift the trace of ``P`` above ``P_GROWTH`` times ``P0``
 (bounded-covariance forgetting: a direction the data do not excite keeps what it knew
-instead of winding up). ``k_e_sigma`` is the standard error of
+instead of winding up).
+
+**Covariance resetting** (Goodwin and Sin, *Adaptive Filtering, Prediction and
+Control*, 1984, §3.4), where ``reset_ratio`` is finite: a force in contact that differs from the
+model's prediction by more than ``reset_ratio`` times the prediction (or ``F_min``), once
+``excitation_samples`` updates stand behind the model, is a surface the data so far do not
+describe (a tool that slid onto another material at the same depth: the force x100 within
+a sample). The covariance goes back to the prior's, the estimate is kept as a first guess
+and ``resets`` counts it: the new surface is learnt from the next few samples instead of
+being averaged with the old ones for the forgetting's memory (a rise of 100x: within 2% in
+3 samples against 911, ``tests/estimation_test.py``). A force that falls, or changes in
+step with the motion (a force-continuous change), is left to the forgetting.
+
+``k_e_sigma`` is the standard error of
 ``k_e_hat``: ``sqrt(P0)``, the prior's, until the data outnumber the parameters, then
 ``sqrt(P_kk s^2 / (1 + lambda))`` with ``s^2`` the residuals' weighted
 variance (the covariance of the forgetting-weighted estimate for stationary data, about
@@ -80,7 +93,8 @@ class EstimatorParams:
     and room to forget), the origin ``x_0``, the contact threshold ``F_min``, the excitation
     threshold ``x_min`` over ``excitation_samples``; ``damping`` whether ``c_e`` is
     estimated, with the initial variance ``P0_c`` (the square of damping's units; ``P0``
-    if None)."""
+    if None); ``reset_ratio``: covariance resetting on a force the model cannot explain
+    (module docstring; ``inf``, the default: never)."""
 
     lam: float = 0.995
     P0: float = 1e9
@@ -92,9 +106,15 @@ class EstimatorParams:
     x_min: float = 1e-6
     damping: bool = False
     P0_c: float | None = None
+    reset_ratio: float = math.inf
 
     def __post_init__(self) -> None:
-        check_params(self, positive=("lam", "P0", "k_e0", "x_min"), nonnegative=("c_e0", "F_min"))
+        check_params(
+            self,
+            positive=("lam", "P0", "k_e0", "x_min", "reset_ratio"),
+            nonnegative=("c_e0", "F_min"),
+            allow_inf=("reset_ratio",),
+        )
         P0_c = self.P0_c
         if P0_c is not None and not (np.all(np.isfinite(P0_c)) and np.all(np.asarray(P0_c) > 0)):
             raise ValueError(f"EstimatorParams.P0_c must be a finite number > 0, got {P0_c!r}")
@@ -121,6 +141,7 @@ class EstimatorState:
     P_co: Any = 0.0
     P_oo: Any = 0.0
     updates: Any = 0  # samples that informed the estimate
+    resets: Any = 0  # covariance resets on a contradiction (reset_ratio)
     x_mean: Any = math.nan  # exponentially weighted mean of x
     x_var: Any = 0.0  # and its variance
     x_last: Any = math.nan  # the previous sample's position
@@ -182,6 +203,8 @@ def estimate(p: EstimatorParams, s: Any, F: Any, x: Any, v: Any) -> Any:
     s.rises = select(together, s.rises + 1, 0)
     s.x_last, s.F_last = x, F
     contact = (p.F_min < F) | (s.rises >= p.excitation_samples)
+    if math.isfinite(p.reset_ratio):
+        _reset_on_contradiction(p, s, F, x - p.x_0, v, contact)
     informed = contact & (s.x_var > p.x_min * p.x_min) & moved
     if isinstance(informed, bool | np.bool_):
         s.informed = bool(informed)
@@ -194,6 +217,35 @@ def estimate(p: EstimatorParams, s: Any, F: Any, x: Any, v: Any) -> Any:
     for name, value in _learnt(p, s, F, x - p.x_0, v).items():
         setattr(s, name, xp.where(informed, value, getattr(s, name)))
     return s.k_e_hat
+
+
+def _reset_on_contradiction(
+    p: EstimatorParams, s: Any, F: Any, X: Any, v: Any, contact: Any
+) -> None:
+    """Covariance resetting: a force in contact that differs from the model's prediction by
+    more than ``reset_ratio`` times the prediction (or ``F_min``) is a surface the data so far
+    do not describe (a tool that slid onto another material): the covariance goes back to the
+    prior's, the estimate is kept as a first guess, what was learnt is forgotten."""
+    predicted = s.k * X + s.c * v + s.o
+    scale = select(abs(predicted) > p.F_min, abs(predicted), p.F_min)
+    known = s.updates >= p.excitation_samples
+    reset = contact & known & (abs(F - predicted) > p.reset_ratio * scale)
+    blank: dict[str, Any] = {
+        "P_kk": p.P0,
+        "P_kc": 0.0,
+        "P_ko": 0.0,
+        "P_cc": s.P_cc if not p.damping else (p.P0 if p.P0_c is None else p.P0_c),
+        "P_co": 0.0,
+        "P_oo": p.P0,
+        "updates": 0,
+        "weight": 0.0,
+        "residual_var": 0.0,
+        "k_e_sigma": p.P0**0.5,
+        "confidence": 0.0,
+    }
+    for name, value in blank.items():
+        setattr(s, name, select(reset, value, getattr(s, name)))
+    s.resets = select(reset, s.resets + 1, s.resets)
 
 
 def _learnt(p: EstimatorParams, s: Any, F: Any, X: Any, v: Any) -> dict[str, Any]:

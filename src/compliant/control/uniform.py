@@ -22,7 +22,9 @@ and ``k_s = k_max`` wherever the upper bound ``k_e_hat + sigmas k_e_sigma <= 0``
 stiffness no surface has (a force that jumped within a sample, say) is no knowledge,
 and falls back to the safe end, never to ``k_min``'s largest gains. Before the estimate
 has data (``k_e_sigma`` is the prior's, ``k_max``), and wherever it is uncertain,
-``k_s = k_max``: the smallest gains, the worst case, are the start.
+``k_s = k_max``: the smallest gains, the worst case, are the start. A force that the
+estimate cannot explain (more than twice the predicted, a tool that slid onto a stiffer
+material) resets the estimate's covariance: the start again, at that sample.
 
 **Damping.** On a damped contact the force answers the command's rate: above the servo's
 bandwidth the proportional part's loop is an integrator, ``kappa b c_e / (k_s s)``, whose
@@ -99,8 +101,12 @@ class UniformParams:
     ``memory`` (s): the estimator's forgetting, ``lam = 1 - dt / memory`` per sample, so
     that it forgets in the same time at every period (a memory counted in samples, 200
     at 1 ms, took 2 s at 10 ms to follow a stiffness jump, long enough for the loop to
-    go unstable); ``F_min``, ``x_min``, ``excitation_samples``: the estimator's
-    (:class:`compliant.control.EstimatorParams`).
+    go unstable); ``F_min``, ``x_min``, ``excitation_samples``, ``reset_ratio``: the
+    estimator's (:class:`compliant.control.EstimatorParams`; ``reset_ratio = 1``: a force
+    that differs from the model's prediction by more than the prediction itself, a tool
+    that slid onto a stiffer material, resets the estimate's covariance, so that ``k_s``
+    falls back to ``k_max`` at that sample and the new surface is learnt in a few samples;
+    ``inf``: never).
     """
 
     dt: float
@@ -116,12 +122,14 @@ class UniformParams:
     F_min: float = 0.1
     x_min: float = 1e-6
     excitation_samples: int = 20
+    reset_ratio: float = 1.0
 
     def __post_init__(self) -> None:
         check_params(
             self,
-            positive=("dt", "K_m", "b", "k_min", "k_max", "tau", "memory", "x_min"),
+            positive=("dt", "K_m", "b", "k_min", "k_max", "tau", "memory", "x_min", "reset_ratio"),
             nonnegative=("kappa", "sigmas", "F_min"),
+            allow_inf=("reset_ratio",),
         )
         if not (isinstance(self.delay, int) and not isinstance(self.delay, bool)) or self.delay < 0:
             raise ValueError(
@@ -154,6 +162,7 @@ class UniformParams:
             x_min=self.x_min,
             damping=True,
             P0_c=(self.k_max * DAMPING_PRIOR) ** 2,
+            reset_ratio=self.reset_ratio,
         )
 
     def g(self, k: Any) -> Any:
