@@ -22,7 +22,10 @@ RECORDED = ("F", "x_f", "x_c")
 #: fault-stiffness-jump ends on 10,000 lb/in: a position 1e-13 in apart (the same last
 #: digits) is a force 1e-9 lb apart (its forces agree to 2.6e-9 lb, 1.5e-10 of them, and
 #: the fault is raised at the same sample; unsupervised, 5.3e-9).
-TOLERANCE = {"uniform": 1e-8, "fault-stiffness-jump": 1e-8}
+#: The uniform law's estimator carries the last-bit differences between numpy's vectorised
+#: and Python's scalar arithmetic (present from the first samples) through its covariance:
+#: up to 1.1e-8 lb (4e-9 of the signal) after 2 s on a slow case, late and filtered.
+TOLERANCE = {"uniform": 1e-7, "fault-stiffness-jump": 1e-8}
 
 
 def cases_of(name):

@@ -31,6 +31,7 @@ from compliant.models import (
     VirtualSurfaceParams,
 )
 from compliant.robot.params import RobotParams
+from compliant.robot.path import PathParams
 
 
 # class, valid keyword arguments, fields that must be > 0, fields that must be >= 0
@@ -64,7 +65,12 @@ CASES = [
         {"k_s", "gamma1", "gamma2", "lambda1", "lambda2", "sigma1", "sigma2"},
     ),
     (ServoAxisParams, dict(J_m=400.0, B_m=4000.0, K_m=1e4), {"J_m", "K_m"}, {"B_m"}),
-    (SurfaceParams, dict(x_e=0.0, k_en=100.0, c_e=10.0), {"k_en", "k_sn"}, {"c_e"}),
+    (
+        SurfaceParams,
+        dict(x_e=0.0, k_en=100.0, c_e=10.0),
+        {"k_en", "k_sn"},
+        {"c_e", "strip_width", "friction"},
+    ),
     (
         ForceSensorParams,
         dict(noise_std=0.1, bias=0.2, omega_c=100.0),
@@ -87,12 +93,23 @@ CASES = [
     (ProximitySensorParams, dict(noise_std=0.1), {"d_near", "resistor"}, {"noise_std"}),
     (ProfileParams, dict(amplitude=0.5), {"wavelength"}, {"amplitude"}),
     (VirtualSurfaceParams, dict(radius=2.0), {"k_w", "margin"}, {"radius"}),
-    (EstimatorParams, dict(lam=0.99), {"lam", "P0", "k_e0", "x_min"}, {"c_e0", "F_min"}),
+    (
+        EstimatorParams,
+        dict(lam=0.99),
+        {"lam", "P0", "k_e0", "x_min", "reset_ratio"},
+        {"c_e0", "F_min"},
+    ),
     (
         UniformParams,
         example("uniform"),
-        {"dt", "K_m", "k_min", "k_max", "tau", "memory", "x_min"},
+        {"dt", "K_m", "k_min", "k_max", "tau", "memory", "x_min", "reset_ratio"},
         {"kappa", "sigmas", "F_min"},
+    ),
+    (
+        PathParams,
+        dict(waypoints=((0.0, 0.0), (0.1, 0.0))),
+        {"speed", "accel", "jerk", "settle_band", "slow_band", "min_feed", "max_lateral"},
+        {"settle_time"},
     ),
     (
         RobotParams,
@@ -132,6 +149,8 @@ def test_non_finite_values_are_refused_by_name(cls, valid, positive, nonnegative
             "accel_max",
             "F_stop",
             "approach_speed",
+            "reset_ratio",
+            "max_lateral",
         )
         bad = [math.nan] if name in may_be_infinite else [math.nan, math.inf, -math.inf]
         for value in bad:
@@ -167,6 +186,7 @@ def test_every_parameter_class_of_the_library_is_in_the_table():
         "compliant.models",
         "compliant.arm",
         "compliant.robot.params",
+        "compliant.robot.path",
     ):
         for name in importlib.import_module(module).__all__:
             if name.endswith("Params"):

@@ -14,6 +14,7 @@ from compliant.campaign.runner import run_chunk
 from compliant.control import ControlStage, Uniform, UniformParams
 from compliant.control.linear import Linearisation, pid_fraction
 from compliant.control.stage import _SIGNATURES
+from compliant.control.uniform import ratio_bound
 from compliant.models import ForceSensor, ForceSensorParams, ServoAxis, Surface, SurfaceParams
 from compliant.scenarios import load, run
 from compliant.sim.loop import simulate
@@ -122,6 +123,10 @@ def test_its_inputs_and_bad_values():
         with pytest.raises(ValueError, match=r"UniformParams\.reset_ratio must be"):
             law(reset_ratio=bad)
     assert law(reset_ratio=math.inf).estimator.reset_ratio == math.inf  # never resets
+    for bad in (0.0, -10.0, math.inf):
+        with pytest.raises(ValueError, match=r"UniformParams\.a must be a number > 0"):
+            law(a=bad)
+    assert ratio_bound(law(a=A, tau=0.001)) == 1.0  # 400 times the gains: unstable at r = 1
 
 
 def test_uniformity_5_decades_on_a_sample_of_its_grid():
@@ -182,11 +187,12 @@ def test_an_estimate_no_surface_has_schedules_the_safe_end_not_the_aggressive_on
     assert lost.sum() * 0.001 < 2.5 and abs(r["F"][-1] - 10.0) < 0.1
     plain = run(load("uniform", [*sets, "controller.reset_ratio=1e9"]))
     assert np.min(plain["k_e_hat"]) < 0 and np.max(np.abs(plain["x_f"])) > 0.5
-    c = Uniform(law())  # a force that falls as the tool moves in: a negative stiffness
-    for i in range(200):
-        c.step(10.0, 5.0 - 100.0 * 1e-4 * i, 1e-4 * i, 0.1)
-    s = c.state
-    assert s.k_e_hat + 2.0 * s.k_e_sigma < 0 and s.k_s == 1e5  # k_max, not k_min
+    for told, held in ((law(), 1e5), (law(a=A), 1e5 / ratio_bound(law(a=A)))):
+        c = Uniform(told)  # a force that falls as the tool moves in: a negative stiffness
+        for i in range(200):
+            c.step(10.0, 5.0 - 100.0 * 1e-4 * i, 1e-4 * i, 0.1)
+        s = c.state  # the last k_s held, never below k_max (k_max / R told the servo's a)
+        assert s.k_e_hat + 2.0 * s.k_e_sigma < 0 and s.k_s == held
 
 
 ISSUE_26 = ["environment.changes=[]", "duration=20.0"]
@@ -259,3 +265,5 @@ def test_the_sampled_loop_tolerates_the_stiffness_ratio_docs_uniformity_states(d
             mid = (lo + hi) / 2
             lo, hi = (mid, hi) if _sampled_stable(k_e, 10**mid, dt, delay) else (lo, mid)
         assert 0.99 * stated <= 10**lo <= 1.13 * stated
+    told = UniformParams(dt=dt, K_m=K_M, b=B, a=A, k_min=1.0, k_max=1e5, delay=delay)
+    assert 0.99 * stated <= ratio_bound(told) <= 1.13 * stated  # what (U2h) holds above

@@ -432,15 +432,26 @@ def _robot(kind: str, host: str, realtime: str, dry_run: bool, dt: float) -> Any
     default="e-series",
     help="ur: the controller it answers as (e-Series at 500 Hz, CB3 at 125 Hz).",
 )
+@click.option(
+    "--set",
+    "overrides",
+    multiple=True,
+    metavar="KEY=VALUE",
+    help="Override a scenario field (give the client the same).",
+)
 @_user_errors
 def robot_sim_command(
-    kind: str, scenario: str, freeze_wrench_after: float, controller: str
+    kind: str,
+    scenario: str,
+    freeze_wrench_after: float,
+    controller: str,
+    overrides: tuple[str, ...],
 ) -> None:
     """Serve a simulated robot with SCENARIO's surface on 127.0.0.1 until stopped."""
     import signal
     import threading
 
-    loaded = load(scenario)
+    loaded = load(scenario, overrides)
     if loaded.robot is None:
         raise ScenarioError(f"{loaded.name}: not a robot scenario (it has no [robot])")
     try:

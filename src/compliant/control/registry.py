@@ -133,6 +133,6 @@ COMPENSATORS: dict[str, CompensatorEntry] = {
         UniformParams,
         Uniform,
         "uniform: PI scheduled on the estimated stiffness (U1)-(U2)",
-        dict(K_m=1e4, b=25.0, k_min=1.0, k_max=1e5, tau=0.4, kappa=0.8),
+        dict(K_m=1e4, b=25.0, a=10.0, k_min=1.0, k_max=1e5, tau=0.4, kappa=0.8),
     ),
 }

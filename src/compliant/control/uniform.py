@@ -18,9 +18,18 @@ what the contact's damping asks (``k_c``, below)::
 
     k_s = max(min(k_e_hat + sigmas k_e_sigma, k_max), k_e_hat, k_min, k_c)     (U2)
 
-and ``k_s = k_max`` wherever the upper bound ``k_e_hat + sigmas k_e_sigma <= 0``: a
-stiffness no surface has (a force that jumped within a sample, say) is no knowledge,
-and falls back to the safe end, never to ``k_min``'s largest gains. Before the estimate
+and, wherever the upper bound ``k_e_hat + sigmas k_e_sigma <= 0`` (a stiffness no
+surface has: a force that rises as the tool backs off, the tool sliding onto a stiffer
+material, say), the last ``k_s`` holds, but never below ``k_max / R``::
+
+    k_s = max(k_s (the previous sample's), k_max / R)                        (U2h)
+
+with ``R`` the ratio of true to assumed stiffness the sampled loop tolerates
+(:func:`ratio_bound`, from the servo's ``a``, ``b``, ``K_m``, the period and the delay):
+every surface up to ``k_max`` is then within the loop's bound, and the data that say
+nothing do not take the gains to ``k_min``'s largest, nor to ``k_max``'s smallest (which
+left a force rising under a sliding tool to run away: a wipe onto a 10 times stiffer
+strip reached the force stop). Not told ``a``, the law holds ``k_max``. Before the estimate
 has data (``k_e_sigma`` is the prior's, ``k_max``), and wherever it is uncertain,
 ``k_s = k_max``: the smallest gains, the worst case, are the start. A force that the
 estimate cannot explain (more than twice the predicted, a tool that slid onto a stiffer
@@ -67,7 +76,8 @@ forgetting's ``memory`` s (``memory / dt`` samples, whatever the period) and its
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+import warnings
+from dataclasses import dataclass, replace
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -80,7 +90,7 @@ from .linear import Condition, Linearisation, condition_25, make_condition, pid_
 if TYPE_CHECKING:
     from ..models import ServoAxisParams
 
-__all__ = ["DAMPING_PRIOR", "Uniform", "UniformParams"]
+__all__ = ["DAMPING_PRIOR", "Uniform", "UniformParams", "ratio_bound"]
 
 #: The damping's prior standard deviation, as a time times ``k_max`` (s): 10 us, a damper
 #: that hardly counts even on the stiffest surface, so that a spring is slowed less by a
@@ -94,8 +104,9 @@ class UniformParams:
 
     ``tau``: the integral's time constant, ``kappa``: the proportional share (force per
     force); ``K_m``: the servo's position-loop stiffness, ``b``: its free-space gain
-    ``K_m / J_m`` (1/s^2), ``delay``: the samples by which the measured force is late
-    (for the damping's bound (U2c)); ``k_min``, ``k_max``: the
+    ``K_m / J_m`` (1/s^2), ``a``: its damping (1/s; optional: with it the law knows the
+    sampled loop's bound, :func:`ratio_bound`, for (U2h)), ``delay``: the samples by which
+    the measured force is late (for (U2c) and (U2h)); ``k_min``, ``k_max``: the
     stiffness range the law is built for (``k_max``, the stiffest, is the start);
     ``sigmas``: how many standard errors above the estimate ``k_s`` is taken;
     ``memory`` (s): the estimator's forgetting, ``lam = 1 - dt / memory`` per sample, so
@@ -114,6 +125,7 @@ class UniformParams:
     b: float
     k_min: float
     k_max: float
+    a: float | None = None
     delay: int = 1
     tau: float = 0.4
     kappa: float = 0.8
@@ -131,6 +143,11 @@ class UniformParams:
             nonnegative=("kappa", "sigmas", "F_min"),
             allow_inf=("reset_ratio",),
         )
+        a = self.a
+        if a is not None and not np.all((np.asarray(a) >= 1e-100) & (np.asarray(a) < 1e100)):
+            raise ValueError(
+                f"UniformParams.a must be a number > 0 (1/s, 1e-100 to 1e100), got {a!r}"
+            )
         if not (isinstance(self.delay, int) and not isinstance(self.delay, bool)) or self.delay < 0:
             raise ValueError(
                 f"UniformParams.delay must be an integer >= 0 (samples), got {self.delay!r}"
@@ -186,6 +203,65 @@ class UniformParams:
         return [condition_25(axis, k_e, self.kappa / k_e, 1.0 / (self.tau * g)), robust]
 
 
+def ratio_bound(p: UniformParams) -> float:
+    """The largest ratio ``r`` of true to assumed stiffness at which the sampled loop (the
+    servo (1) with ``p.a``, ``p.b``, ``p.K_m``, the law's gains frozen at ``k_s = k_e / r``,
+    ``p.delay`` samples late, at ``p.dt``: :func:`compliant.analysis.sampled_poles`) is
+    stable: bisection in ``log r`` up to 1e6, the least over ``k_min``, ``sqrt(k_min
+    k_max)`` and ``k_max``. 230 on the paper's servo at 1 ms one sample late
+    (docs/uniformity.md: ``0.69 / ((1 + 2 delay) dt)``); 1 where the loop is not stable
+    even with the estimate right (gains too fast for the servo: ``compliant analyze``
+    says so), so that (U2h) holds ``k_max``."""
+    from ..analysis import sampled_poles
+    from ..models import ServoAxisParams
+
+    if p.a is None:
+        raise ValueError("UniformParams.a (the servo's damping) is needed for the sampled bound")
+    servo = ServoAxisParams.from_ab(p.a, p.b, p.K_m)
+
+    def stable(k_e: float, r: float) -> bool:
+        k_s = k_e / r
+        law = Linearisation(
+            *pid_fraction(p.kappa / k_s, 1.0 / (p.tau * p.g(k_s)), 0.0, 1.0), "", ""
+        )
+        return bool(np.max(np.abs(sampled_poles(servo, law, k_e, p.dt, delay=p.delay))) < 1.0)
+
+    bounds = []
+    with warnings.catch_warnings(), np.errstate(all="ignore"):
+        warnings.simplefilter("ignore")  # parameters at the edge of a float's range
+        for k_e in (p.k_min, math.sqrt(p.k_min * p.k_max), p.k_max):
+            if not stable(k_e, 1.0):
+                return 1.0
+            lo, hi = 0.0, 6.0  # log10 r
+            for _ in range(30):
+                mid = (lo + hi) / 2.0
+                lo, hi = (mid, hi) if stable(k_e, 10.0**mid) else (lo, mid)
+            bounds.append(10.0**lo)
+    return min(bounds)
+
+
+#: The fields :func:`ratio_bound` depends on (beyond ``delay``, an integer).
+_BOUND_FIELDS = ("dt", "K_m", "b", "a", "k_min", "k_max", "tau", "kappa")
+
+
+def _held(p: UniformParams) -> Any:
+    """The least ``k_s`` (U2h) holds: ``k_max / R`` (:func:`ratio_bound`), ``k_max`` where
+    the servo's ``a`` is not told; elementwise for a batch's parameter arrays."""
+    if p.a is None:
+        return p.k_max
+    values = np.broadcast_arrays(*(np.asarray(getattr(p, n), dtype=float) for n in _BOUND_FIELDS))
+    if values[0].ndim == 0:
+        return p.k_max / ratio_bound(p)
+    held, known = np.empty(values[0].shape), {}
+    for index in np.ndindex(held.shape):
+        key = tuple(float(v[index]) for v in values)
+        if key not in known:
+            one = replace(p, **dict(zip(_BOUND_FIELDS, key, strict=True)))  # type: ignore[arg-type]
+            known[key] = one.k_max / ratio_bound(one)
+        held[index] = known[key]
+    return held
+
+
 @dataclass(slots=True)
 class UniformState(EstimatorState):
     steps: int = 0  # samples taken since reset
@@ -219,6 +295,7 @@ class Uniform(Compensator):
         self._h = params.dt / 2.0
         # (U2c)'s k_c per unit of damping, s^-1: kappa b (delay + 1/2) dt / (pi/6)
         self._k_per_c = params.kappa * params.b * (params.delay + 0.5) * params.dt / (math.pi / 6)
+        self._k_held = _held(params)
 
     def _initial_state(self) -> UniformState:
         state = UniformState()
@@ -242,7 +319,8 @@ class Uniform(Compensator):
         k_c = self._k_per_c * c_e  # (U2c)
         k_s = select(k_c > k_s, k_c, k_s)
         # a stiffness no surface has (below 0) is no knowledge: the safe end, k_max
-        s.k_s = select(upper > 0.0, k_s, p.k_max)
+        held = select(s.k_s > self._k_held, s.k_s, self._k_held)
+        s.k_s = select(upper > 0.0, k_s, held)
         g = p.g(s.k_s)
         rate = e / (p.tau * g)
         if s.steps:

@@ -7,6 +7,7 @@ Sign convention: positive ``x`` points into the surface; ``F > 0`` is compressiv
 
 from __future__ import annotations
 
+import itertools
 import math
 from dataclasses import dataclass
 from typing import Any
@@ -22,6 +23,8 @@ __all__ = [
     "contact_coefficients",
     "contact_force",
     "series_stiffness",
+    "strips_at",
+    "strips_blended",
 ]
 
 
@@ -52,7 +55,13 @@ class SurfaceParams:
       ``k_en`` (an abrupt change, e.g. 100 -> 25 lb/in at 2.5 s).
     - ``strips``: ``((s_min, s_max, k_en), ...)``: two or more materials side by side; where
       the tangent position ``s`` lies in ``[s_min, s_max)`` the stiffness is that strip's
-      (the first match wins; a strip overrides the time schedule).
+      (the first match wins; a strip overrides the time schedule). ``strip_width``: the
+      width of the transition at each edge (0: a step), over which the stiffness passes
+      geometrically from one material's to the next (the logarithm of the stiffness
+      averaged over ``strip_width`` about ``s``).
+    - ``friction``: Coulomb's coefficient along the surface, ``|F_t| = friction F``
+      against the tangent motion (the robot simulators'; the one-axis plant has no
+      tangent force).
     - ``absent``: ``((t0, t1), ...)``: the surface is removed over ``[t0, t1)`` (contact
       loss) and restored after (re-contact).
     - ``keep_force``: a time change of stiffness keeps the force continuous (the new
@@ -67,6 +76,8 @@ class SurfaceParams:
     c_e: float = 0.0
     changes: tuple[tuple[float, float], ...] = ()
     strips: tuple[tuple[float, float, float], ...] = ()
+    strip_width: float = 0.0
+    friction: float = 0.0
     absent: tuple[tuple[float, float], ...] = ()
     keep_force: bool = False
     jump_time: float = math.inf
@@ -76,7 +87,7 @@ class SurfaceParams:
         check_params(
             self,
             positive=("k_en", "k_sn", "jump_ratio"),
-            nonnegative=("c_e",),
+            nonnegative=("c_e", "strip_width", "friction"),
             allow_inf=("k_sn", "jump_time"),
         )
         if np.any(np.asarray(self.jump_ratio) != 1.0) and not np.all(np.isfinite(self.jump_time)):
@@ -115,6 +126,41 @@ def contact_force(x: Any, v: Any, k_e: Any, x_e: Any, c_e: Any) -> Any:
     """
     k, c = contact_coefficients(x, v, k_e, x_e, c_e)
     return k * (x - x_e) + c * v
+
+
+def strips_at(p: SurfaceParams, k_en: Any, s: Any, xp: Any = np) -> Any:
+    """The stiffness at tangent positions ``s`` with ``p``'s strips on the base ``k_en``
+    (``SurfaceParams``: the first strip that holds a point wins; edges ``strip_width``
+    wide, :func:`strips_blended`)."""
+    if p.strips and p.strip_width > 0:
+        return strips_blended(k_en, s, p.strips, p.strip_width, xp)
+    for s_min, s_max, k in reversed(p.strips):
+        k_en = xp.where((s >= s_min) & (s < s_max), k, k_en)
+    return k_en
+
+
+def strips_blended(k_en: Any, s: Any, strips: Any, width: float, xp: Any = np) -> Any:
+    """The stiffness at tangent positions ``s`` of ``strips`` on a base ``k_en``, each edge
+    a transition of ``width``: the logarithm of the strips' step function (the first strip
+    that holds a point wins, as without a width) averaged over ``[s - width/2, s +
+    width/2]``, in closed form: the step function is constant between its edges."""
+    edges = sorted({e for s_min, s_max, _ in strips for e in (s_min, s_max)})
+    mids = [(a + b) / 2.0 for a, b in itertools.pairwise(edges)]
+
+    def at(u: float) -> Any:  # the log of the step function on one interval
+        for s_min, s_max, k in strips:
+            if s_min <= u < s_max:
+                return math.log(k) + 0.0 * k_en
+        return xp.log(k_en)
+
+    lo, hi = s - width / 2.0, s + width / 2.0
+    bounds = [-math.inf, *edges, math.inf]
+    values = [at(edges[0] - 1.0), *(at(m) for m in mids), at(edges[-1] + 1.0)]
+    total = 0.0 * s
+    for (a, b), value in zip(itertools.pairwise(bounds), values, strict=True):
+        overlap = xp.maximum(xp.minimum(hi, b) - xp.maximum(lo, a), 0.0)
+        total = total + overlap * value
+    return xp.exp(total / width)
 
 
 class Surface:
@@ -160,8 +206,7 @@ class Surface:
         for t_change, k in sorted(p.changes):
             k_en = xp.where(t >= t_change, k, k_en)
         k_en = xp.where(t >= p.jump_time, k_en * p.jump_ratio, k_en)
-        for s_min, s_max, k in reversed(p.strips):
-            k_en = xp.where((s >= s_min) & (s < s_max), k, k_en)
+        k_en = strips_at(p, k_en, s, xp)
         k_e = series_stiffness(k_en, p.k_sn)
         for t0, t1 in p.absent:
             k_e = xp.where((t >= t0) & (t < t1), 0.0, k_e)

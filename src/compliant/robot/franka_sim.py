@@ -4,10 +4,14 @@ surface, served on 127.0.0.1 (``compliant robot-sim franka SCENARIO``).
 ``franky-sim`` (a MuJoCo FR3 behind libfranka's network protocol) is used as shipped,
 with four changes, each made by subclassing or wrapping, none by editing it:
 
-- **the surface**: a plane across the scenario's normal, ``environment.x_e`` (m) beyond
-  the tool's start pose, pushing on the tool centre point with ``F = k_e d + c_e d'``
-  (penetration ``d``, the damper only while moving in), applied to the hand through
-  MuJoCo's ``xfrc_applied`` each physics step. MuJoCo's own soft contact is nearly rigid
+- **the surface**: a plane across the scenario's normal (the task frame's z, tilted as
+  the scenario says), ``environment.x_e`` (m) beyond the tool's start pose, pushing on
+  the tool centre point with ``F = k_e d + c_e d'`` (penetration ``d``, the damper only
+  while moving in) and dragging it with Coulomb's friction ``environment.friction F``
+  against its motion in the plane (below 1 mm/s proportionally to the speed), applied
+  to the hand through MuJoCo's ``xfrc_applied`` each physics step. ``environment.strips``
+  lie along the task frame's x from the start pose (the path's, from the contact point),
+  their edges ``strip_width`` wide. MuJoCo's own soft contact is nearly rigid
   whatever its ``solref``, so its stiffness would not be the scenario's; this one is, in
   N/m. ``environment.changes`` times count from the first contact of a press (a contact
   after more than 0.5 s without one starts a new press), so that "the stiffness drops
@@ -34,6 +38,7 @@ from typing import Any
 
 import numpy as np
 
+from ..models.environment import strips_at
 from .realtime import paced
 
 __all__ = ["HOST", "TCP_OFFSET", "serve"]
@@ -41,6 +46,7 @@ __all__ = ["HOST", "TCP_OFFSET", "serve"]
 HOST = "127.0.0.1"
 TCP_OFFSET = 0.1034  # m: the FR3 hand's tool centre point beyond the hand frame, along its z
 RESTART_SECONDS = 0.5  # s out of contact after which a contact is a new press
+STICK_SPEED = 1e-3  # m/s: below this tangent speed, friction is proportional to it
 
 
 def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:  # np.cross costs ~20 µs on 3-vectors
@@ -54,24 +60,31 @@ class Surface:
 
     def __init__(self, scenario: Any) -> None:
         env = scenario.surface
-        self.direction = scenario.robot.direction
+        frame = scenario.robot.frame
+        self.direction, self.tangent = frame[:, 2], frame[:, 0]
         self.gap = float(env.x_e)  # m beyond the start pose, along the normal
         self.k_en, self.c_e = float(env.k_en), float(env.c_e)
+        self.friction = float(env.friction)
         self.changes = sorted((float(t), float(k)) for t, k in env.changes)
+        self.env = env
         self.plane: float | None = None  # the surface along the normal (m), set at start
+        self.start: np.ndarray | None = None  # the tool centre point at start (m)
         self.contact_time: float | None = None  # sim time of the first contact
         self.force = np.zeros(3)  # on the robot, base frame (N)
         self.time = 0.0
         self.left = 0.0
         self._hand: int | None = None
 
-    def stiffness(self) -> float:
-        """``k_en`` now (N/m): the schedule counts from the first contact."""
+    def stiffness(self, tcp: np.ndarray) -> float:
+        """``k_en`` now (N/m) at the tool centre point ``tcp``: the schedule counts from
+        the first contact, the strips lie along the task frame's x from the start."""
         k = self.k_en
         if self.contact_time is not None:
             for t, k_new in self.changes:
                 if self.time - self.contact_time >= t:
                     k = k_new
+        if self.env.strips:
+            k = float(strips_at(self.env, k, float(self.tangent @ (tcp - self.start))))
         return k
 
     def __call__(self, sim: Any) -> None:
@@ -86,7 +99,7 @@ class Surface:
         tcp = d.xpos[h] + R[:, 2] * TCP_OFFSET
         along = float(self.direction @ tcp)
         if self.plane is None:
-            self.plane = along + self.gap
+            self.plane, self.start = along + self.gap, tcp.copy()
         depth = along - self.plane
         if depth <= 0.0:
             if self.contact_time is not None and self.time - self.left > RESTART_SECONDS:
@@ -100,9 +113,14 @@ class Surface:
         self.left = self.time  # the last time in contact
         v = np.zeros(6)
         mujoco.mj_objectVelocity(m, d, mujoco.mjtObj.mjOBJ_BODY, h, v, 0)  # [angular, linear]
-        rate = float(self.direction @ (v[3:] + _cross(v[:3], tcp - d.xpos[h])))
-        push = self.stiffness() * depth + (self.c_e * rate if rate > 0 else 0.0)
-        self.force = -max(push, 0.0) * self.direction
+        velocity = v[3:] + _cross(v[:3], tcp - d.xpos[h])
+        rate = float(self.direction @ velocity)
+        push = max(self.stiffness(tcp) * depth + (self.c_e * rate if rate > 0 else 0.0), 0.0)
+        self.force = -push * self.direction
+        if self.friction:
+            slide = velocity - rate * self.direction  # in the plane
+            speed = float(np.sqrt(slide @ slide))
+            self.force = self.force - self.friction * push * slide / max(speed, STICK_SPEED)
         d.xfrc_applied[h, :3] = self.force
         d.xfrc_applied[h, 3:] = _cross(tcp - d.xipos[h], self.force)  # about the COM
 

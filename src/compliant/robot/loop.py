@@ -11,10 +11,16 @@ drives it through the phases of a force task along the scenario's normal
 3. **force**: for the scenario's duration, :class:`compliant.control.ControlStage` (the
    compensator under its supervisor, mandatory here) turns each sample into the command
    ``x_c`` along the normal, measured from the contact point (positive into the
-   surface, ``x_e = 0``): ``x_c = x_r + x_f`` starts at the contact pose, no jump;
-4. **retract**: back off by the scenario's distance at a bounded speed, then hold.
+   surface, ``x_e = 0``): ``x_c = x_r + x_f`` starts at the contact pose, no jump. With a
+   ``[path]``, once the force has settled the tool moves along it in the tangent plane
+   (:mod:`compliant.robot.path`: jerk-limited, its feed cut while the force error is
+   large, halted by a fault, a lateral deviation beyond ``max_lateral`` a fault that
+   retracts); the phase ends at the path's end, or after the duration;
+4. **retract**: back off along the normal by the scenario's distance at a bounded
+   speed, then hold.
 
-Every other axis and the orientation hold the pose the robot started in. The watchdog:
+The normal and the tangent plane are the task frame's (``robot.normal`` and ``tilt``);
+the orientation holds the pose the robot started in. The watchdog:
 a wrench bit-identical for ``stale_samples`` samples is stale (each such sample reaches
 the supervisor as dropped, which faults after its ``max_dropped``); a gap between two
 samples beyond ``max_gap``, or a lost connection, is a fault that ends the task holding
@@ -36,6 +42,7 @@ from ..control.stage import ControlStage
 from ..sim.loop import run_info
 from ..sim.result import Result
 from ..sim.schedule import setpoint_at
+from .path import Motion, Path, PathParams, feed
 
 __all__ = ["Robot", "RobotError", "Sample", "run_robot"]
 
@@ -84,15 +91,20 @@ def run_robot(
     ``phase`` (0 tare, 1 approach, 2 force, 3 retract), ``x`` and ``x_c`` (m along the
     normal from the start pose), ``x_r`` (the contact point), ``F`` (N along the normal,
     tared), ``F_target``, ``x_f``, the law's signals, ``period`` (s between samples, the
-    robot's clock); ``meta`` holds the faults, the timing (the robot's clock and the wall
-    clock) and how the run ended.
+    robot's clock); on a path also ``s`` (m of path done), ``d_lat`` (m, the tool's
+    distance from the path in the tangent plane), ``feed`` (the override) and ``F_n``
+    (``F``, the normal force). ``meta`` holds the faults, the timing (the robot's clock
+    and the wall clock), how the run ended and, on a path, ``path_done``,
+    ``force_in_band``, ``F_n_peak`` and ``d_lat_max`` (:meth:`_Walk.figures`).
     """
     task = scenario.robot
     if stage.supervisor is None:
         raise ValueError("a robot runs supervised: the scenario's [supervisor] is mandatory")
     if not math.isclose(robot.period, stage.dt, rel_tol=1e-9):
         raise ValueError(f"dt = {stage.dt} s: the robot's control period is {robot.period} s")
-    d = task.direction
+    frame = task.frame
+    d, tangents = frame[:, 2], frame[:, :2]
+    walk = None if scenario.path is None else _Walk(scenario.path, stage.dt)
     rows: list[tuple[float, ...]] = []
     logged: list[tuple[Any, ...]] = []
     faults: list[dict[str, Any]] = []
@@ -107,6 +119,15 @@ def run_robot(
     last_wrench, same = first.wrench, 0
     sample, t0, previous_t = first, first.t, first.t
     sp = scenario.setpoint
+
+    def record(t: float, x: float, F: float, F_target: float, x_f: float, gap: float) -> None:
+        along = (
+            (0.0, 0.0, 0.0) if walk is None else walk.row(tangents.T @ (position - origin[:3, 3]))
+        )
+        row = (t, phase, x, x_cmd, F, F_target, x_f, *along, gap, time.perf_counter())
+        _record(rows, logged, stage, row, observer)
+        robot.command(_pose(origin, d, x_cmd, tangents, walk))
+
     try:
         while True:
             t = sample.t - t0
@@ -116,7 +137,8 @@ def run_robot(
                 faults.append(_fault(t, "late", f"{gap * 1e3:.1f} ms between two samples"))
                 ending = "fault"
                 break
-            x = float(d @ sample.pose[:3, 3]) - p0
+            position = sample.pose[:3, 3]
+            x = float(d @ position) - p0
             F_raw = float(d @ sample.wrench[:3])
             same = same + 1 if np.array_equal(sample.wrench, last_wrench) else 0
             last_wrench = sample.wrench
@@ -136,7 +158,7 @@ def run_robot(
                     faults.append(_fault(t, "no contact", f"none within {task.approach_max} m"))
                     ending = "fault"
                     break
-            elif phase == 2:  # force control
+            elif phase == 2:  # force control, and the path once the force has settled
                 tau = t - phase_t
                 F_r = 0.0 if sp is None else float(setpoint_at(tau, sp.F_r, sp.rise_time))
                 F_target = F_r
@@ -148,19 +170,23 @@ def run_robot(
                 if "F_m" in stage.signal_names:
                     F_target = float(stage.state.F_m)
                 x_cmd = contact + x_c
-                if tau + 0.5 * dt >= scenario.duration:
+                rising = sp is not None and tau < sp.rise_time
+                end = tau + 0.5 * dt >= scenario.duration
+                if walk is not None:
+                    lateral = walk.advance(F - F_target, F_target, rising, bool(stage.faults))
+                    if lateral:
+                        faults.append(_fault(t, "lateral", lateral))
+                        ending = "fault"
+                    end = end or walk.motion.done or bool(lateral)
+                if end:
                     phase, phase_t, retract_from = 3, t, x_cmd
             else:  # retract
                 x_cmd -= task.retract_speed * dt
                 if x_cmd <= retract_from - task.retract:
                     x_cmd = retract_from - task.retract
-                    _record(
-                        rows, logged, stage, t, phase, x, x_cmd, F, F_target, x_f, gap, observer
-                    )
-                    robot.command(_pose(origin, d, x_cmd))
+                    record(t, x, F, F_target, x_f, gap)
                     break
-            _record(rows, logged, stage, t, phase, x, x_cmd, F, F_target, x_f, gap, observer)
-            robot.command(_pose(origin, d, x_cmd))
+            record(t, x, F, F_target, x_f, gap)
             sample = robot.read()
     except RobotError as exc:
         faults.append(_fault(sample.t - t0, "connection", str(exc)))
@@ -172,14 +198,82 @@ def run_robot(
     for f in stage.faults:
         faults.append(_fault(f.sample * dt, f.kind, f.detail))
     result = _result(rows, logged, stage, faults, ending, contact, bias, task.late_period)
+    if walk is None:  # a press: no path columns
+        for name in ("s", "d_lat", "feed", "F_n"):
+            del result.columns[name]
     result.meta["units"] = scenario.units
+    if walk is not None:
+        result.meta.update(walk.figures(result.columns, scenario.setpoint))
     return result
 
 
-def _pose(origin: np.ndarray, d: np.ndarray, x: float) -> np.ndarray:
-    """The start pose moved by ``x`` along the normal ``d``."""
+class _Walk:
+    """The path of a robot scenario, walked in the force phase (:mod:`compliant.robot.path`):
+    the start once the force settles, the override, the halt on a fault, ``d_lat``."""
+
+    def __init__(self, p: PathParams, dt: float) -> None:
+        self.p, self.dt = p, dt
+        self.path = Path(p.waypoints)
+        self.motion = Motion(self.path, p, dt)
+        self.settled = 0.0  # s the force has been within the settle band
+        self.moving = False
+        self.feed = 0.0
+        self.d_lat = 0.0
+
+    def advance(self, error: float, F_r: float, rising: bool, faulted: bool) -> str:
+        """One period of the path; a lateral fault's message, or ''."""
+        p = self.p
+        if not self.moving:
+            inside = not rising and abs(error) <= p.settle_band * abs(F_r) and F_r > 0
+            self.settled = self.settled + self.dt if inside else 0.0
+            self.moving = self.settled + 0.5 * self.dt >= p.settle_time and not faulted
+            return ""
+        if faulted:
+            self.feed = 0.0
+            self.motion.halt()
+        else:
+            self.feed = feed(error, F_r, p)
+            self.motion.step(p.speed * self.feed)
+        if self.d_lat > p.max_lateral:
+            self.motion.halt()
+            limit = p.max_lateral * 1e3
+            return f"{self.d_lat * 1e3:.3g} mm from the path (max_lateral {limit:.3g} mm)"
+        return ""
+
+    def row(self, tangential: np.ndarray) -> tuple[float, float, float]:
+        """``s``, ``d_lat`` (from the tool's measured tangent position, m) and the feed."""
+        self.d_lat = self.path.lateral(tangential) if self.moving else 0.0
+        return self.motion.s, self.d_lat, self.feed
+
+    def point(self) -> np.ndarray:
+        return self.path.point(self.motion.s)
+
+    def figures(self, c: dict[str, np.ndarray], sp: Any) -> dict[str, Any]:
+        """``path_done`` (fraction), ``force_in_band`` (the fraction of the path's length
+        done with ``|F_n - F_target|`` within 10% of the setpoint), ``F_n_peak`` (N) and
+        ``d_lat_max`` (m), over the force phase."""
+        force = c["phase"] == 2
+        ds = np.diff(c["s"], prepend=0.0)
+        band = 0.1 * (0.0 if sp is None else abs(sp.F_r))
+        inside = np.abs(c["F"] - c["F_target"]) <= band
+        return {
+            "path_length_m": self.path.length,
+            "path_done": float(c["s"][-1] / self.path.length) if len(ds) else 0.0,
+            "force_in_band": float(np.sum(ds[inside & force]) / self.path.length),
+            "F_n_peak": float(np.max(c["F"][force], initial=0.0)),
+            "d_lat_max": float(np.max(c["d_lat"], initial=0.0)),
+        }
+
+
+def _pose(
+    origin: np.ndarray, d: np.ndarray, x: float, tangents: np.ndarray, walk: _Walk | None
+) -> np.ndarray:
+    """The start pose moved by ``x`` along the normal ``d`` and, on a path, to the path's
+    point in the tangent plane (the columns of ``tangents``)."""
     pose = origin.copy()
     pose[:3, 3] = origin[:3, 3] + x * d
+    if walk is not None:
+        pose[:3, 3] += tangents @ walk.point()
     return pose
 
 
@@ -187,26 +281,28 @@ def _fault(t: float, kind: str, detail: str) -> dict[str, Any]:
     return {"t": round(t, 6), "kind": kind, "detail": detail}
 
 
-def _record(rows, logged, stage, t, phase, x, x_cmd, F, F_target, x_f, gap, observer) -> None:
-    rows.append((t, phase, x, x_cmd, F, F_target, x_f, gap, time.perf_counter()))
+#: The columns of a robot run the loop records itself (the law's signals follow).
+COLUMNS = ("t", "phase", "x", "x_c", "F", "F_target", "x_f", "s", "d_lat", "feed")
+
+
+def _record(rows, logged, stage, row, observer) -> None:
+    rows.append(row)
     signals = stage.signals
     logged.append(tuple(float(v) for v in signals.values()))
     if observer is not None:
-        row = dict(
-            zip(("t", "phase", "x", "x_c", "F", "F_target", "x_f"), rows[-1][:7], strict=True)
-        )
-        observer({**row, **{k: float(v) for k, v in signals.items() if k not in row}})
+        named = dict(zip(COLUMNS, row[: len(COLUMNS)], strict=True))
+        observer({**named, **{k: float(v) for k, v in signals.items() if k not in named}})
 
 
 def _result(rows, logged, stage, faults, ending, contact, bias, late_period) -> Result:
-    names = ("t", "phase", "x", "x_c", "F", "F_target", "x_f", "period", "wall")
+    names = (*COLUMNS, "period", "wall")
     data = np.array(rows, dtype=float).reshape(-1, len(names))
     columns = {name: data[:, i] for i, name in enumerate(names)}
     wall = np.diff(columns.pop("wall"))
     signals = np.array(logged, dtype=float).reshape(len(rows), -1)
     for i, name in enumerate(stage.signals):
         columns.setdefault(name, signals[:, i])
-    columns["F_meas"] = columns["F"]
+    columns["F_meas"] = columns["F_n"] = columns["F"]
     columns["x_r"] = np.full(len(rows), math.nan if math.isnan(contact) else contact)
     periods = columns["period"][1:]
     late = periods > late_period

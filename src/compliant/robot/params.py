@@ -1,5 +1,5 @@
-"""What a robot scenario says about the robot: the task frame's compliant axis, the
-guarded approach, the taring, the retraction and the watchdog (SI units, always).
+"""What a robot scenario says about the robot: the task frame, the guarded approach, the
+taring, the retraction and the watchdog (SI units, always).
 
 No robot library is imported here: a robot scenario validates without one.
 """
@@ -12,7 +12,7 @@ import numpy as np
 
 from .._numeric import check_params
 
-__all__ = ["NORMALS", "RobotParams"]
+__all__ = ["NORMALS", "RobotParams", "named_frame"]
 
 #: The base-frame directions a scenario may name as the surface normal, pointing into it.
 NORMALS = {
@@ -25,13 +25,27 @@ NORMALS = {
 }
 
 
+def named_frame(normal: np.ndarray) -> np.ndarray:
+    """The task frame of a base-frame ``normal`` (unit, into the surface): columns ``t1``,
+    ``t2``, ``n``, right-handed, with ``t1`` the first base axis not along the normal made
+    orthogonal to it (``"-z"``: ``t1 = +x``, ``t2 = -y``, a half turn about x)."""
+    n = normal / np.linalg.norm(normal)
+    axis = next(e for e in np.eye(3) if abs(e @ n) < 0.9)
+    t1 = axis - (axis @ n) * n
+    t1 /= np.linalg.norm(t1)
+    return np.column_stack([t1, np.cross(n, t1), n])
+
+
 @dataclass(frozen=True, slots=True)
 class RobotParams:
     """The force task on a robot, in m, s and N.
 
     - ``normal``: the base-frame direction that points into the surface (``"-z"``: press
-      down); the force loop runs along it, the other axes and the orientation hold the
-      pose the robot started in.
+      down), and ``tilt`` (degrees): the task frame turned from that normal's
+      (:func:`named_frame`) about the base x, y and z axes, in that order (extrinsic: a
+      plane tilted 20 degrees about x is ``tilt = [20, 0, 0]``). The task frame's z is
+      the normal the force loop runs along, its x and y the tangent plane a path
+      (``[path]``) moves in; the tool's orientation holds the pose the robot started in.
     - ``tare_time`` (s): the force reading averaged at rest before moving, and subtracted
       from every later sample (bias taring).
     - ``approach_speed`` (m/s), ``contact_force`` (N), ``approach_max`` (m): the guarded
@@ -48,6 +62,7 @@ class RobotParams:
     """
 
     normal: str = "-z"
+    tilt: tuple[float, float, float] = (0.0, 0.0, 0.0)
     tare_time: float = 0.2
     approach_speed: float = 0.01
     contact_force: float = 2.0
@@ -62,6 +77,11 @@ class RobotParams:
         if self.normal not in NORMALS:
             raise ValueError(
                 f"RobotParams.normal must be one of {', '.join(NORMALS)}, got {self.normal!r}"
+            )
+        tilt = self.tilt
+        if len(tilt) != 3 or not all(isinstance(a, float) and abs(a) <= 360.0 for a in tilt):
+            raise ValueError(
+                f"RobotParams.tilt must be three angles in degrees (about x, y, z), got {tilt!r}"
             )
         check_params(
             self,
@@ -81,6 +101,15 @@ class RobotParams:
             )
 
     @property
+    def frame(self) -> np.ndarray:
+        """The task frame in the base frame: columns ``t1``, ``t2`` (the tangent plane) and
+        ``n`` (the unit normal, into the surface)."""
+        from scipy.spatial.transform import Rotation
+
+        turn = Rotation.from_euler("xyz", self.tilt, degrees=True).as_matrix()
+        return turn @ named_frame(np.array(NORMALS[self.normal]))
+
+    @property
     def direction(self) -> np.ndarray:
-        """The unit normal, into the surface, in the base frame."""
-        return np.array(NORMALS[self.normal])
+        """The unit normal, into the surface, in the base frame: the task frame's z."""
+        return self.frame[:, 2]

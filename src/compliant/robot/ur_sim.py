@@ -78,6 +78,7 @@ ARM = ArmParams(normal_a=40.0, normal_b=400.0)
 START_POSITION = (0.4, 0.1, 0.3)
 TIP_START = (0.0, -23.0, ARM.z0)  # in: where the start pose puts the arm's tip, arm frame
 RESTART_SECONDS = 0.5  # s out of contact after which a contact is a new press
+STICK_SPEED = 1e-3  # m/s: below this tangent speed, friction is proportional to it
 SCRIPT_END = b"# NODE_CONTROL_LOOP_ENDS\nend\n"
 
 READY, DONE = 1, 2  # output_int_register_0
@@ -93,15 +94,13 @@ def start_rotation(normal: np.ndarray) -> Rotation:
     return turn * down
 
 
-def base_to_task(normal: np.ndarray) -> np.ndarray:
-    """The rotation from the UR's base frame to the arm's task frame that takes ``normal``
-    (the unit normal into the surface, base frame) to the arm's ``+y``: rows ``t, n, t x n``
-    with ``t`` the first base axis not along the normal, made orthogonal to it."""
-    n = normal / np.linalg.norm(normal)
-    axis = next(e for e in np.eye(3) if abs(e @ n) < 0.9)
-    t = axis - (axis @ n) * n
-    t /= np.linalg.norm(t)
-    return np.array([t, n, np.cross(t, n)])
+def base_to_task(frame: np.ndarray) -> np.ndarray:
+    """The rotation from the UR's base frame to the arm's frame that takes the scenario's
+    task frame (columns ``t1``, ``t2``, ``n``, base frame: :attr:`RobotParams.frame`) to
+    the arm's: the normal into the surface to the arm's ``+y``, ``t1`` to its ``+x``
+    (rows ``t1, n, t1 x n``)."""
+    t1, n = frame[:, 0], frame[:, 2]
+    return np.array([t1, n, np.cross(t1, n)])
 
 
 class URSim:
@@ -112,7 +111,12 @@ class URSim:
     ) -> None:
         env = scenario.surface
         params = SurfaceParams(
-            x_e=float(env.x_e), k_en=float(env.k_en), c_e=float(env.c_e), changes=env.changes
+            x_e=float(env.x_e),
+            k_en=float(env.k_en),
+            c_e=float(env.c_e),
+            changes=env.changes,
+            strips=env.strips,
+            strip_width=float(env.strip_width),
         )
         self.surface = Surface(params)
         self.version, self.polyscope, frequency = CONTROLLERS[controller]
@@ -124,11 +128,13 @@ class URSim:
             ServoAxisParams.from_ab(ARM.normal_a, ARM.normal_b, 1.0), FreeSpace(), self.period
         )
         self.y_m, self.v_m = TIP_START[1], 0.0  # the normal servo's output (in, in/s)
-        self.frame = base_to_task(np.asarray(scenario.robot.direction, dtype=float))
+        self.frame = base_to_task(scenario.robot.frame)
+        self.friction = float(env.friction)
         self.freeze_wrench_after = freeze_wrench_after
         self.lock = threading.RLock()
         self.time = 0.0
         self.start_rotation = start_rotation(self.frame[1])
+        self._t = 0.0  # s since the press began (the stiffness schedule's time)
         self.start = np.array([*START_POSITION, *self.start_rotation.as_rotvec()])
         self.target = self.start.copy()
         self.force = np.zeros(6)  # the wrist sensor's external wrench on the tool, base frame
@@ -151,8 +157,8 @@ class URSim:
     # -- the arm ------------------------------------------------------------------------
 
     def _stiffness(self) -> float:
-        t = 0.0 if self.contact_time is None else self.time - self.contact_time
-        return float(self.surface.stiffness(t))
+        self._t = 0.0 if self.contact_time is None else self.time - self.contact_time
+        return float(self.surface.stiffness(self._t))
 
     def step(self) -> None:
         """One controller period: the watchdog, the arm toward the target, the surface."""
@@ -187,11 +193,19 @@ class URSim:
         q_new = arm.reference(goal, self.q_d, self.period)
         self.qd_d = (q_new - self.q_d) / self.period
         self.q_d = q_new
+        strips = bool(self.surface.params.strips)
         for _ in range(arm.substeps):
             mujoco.mj_step1(m, d)
             pos, vel = arm.tip_state()
+            if strips:  # along the task frame's x (the arm's) from the start, m
+                k_e = float(self.surface.stiffness(self._t, (pos[0] - TIP_START[0]) * IN))
             self.F = float(self.surface.force((pos[1] - TIP_START[1]) * IN, vel[1] * IN, k_e))
-            arm.apply_tip_force((0.0, -self.F / LBF, 0.0))
+            drag = np.zeros(2)  # Coulomb's friction along the plane (the arm's x and z), N
+            if self.friction and self.F > 0.0:
+                slide = np.array([vel[0], vel[2]]) * IN
+                speed = float(np.sqrt(slide @ slide))
+                drag = -self.friction * self.F * slide / max(speed, STICK_SPEED)
+            arm.apply_tip_force((drag[0] / LBF, -self.F / LBF, drag[1] / LBF))
             arm.servo(self.q_d, self.qd_d)
             mujoco.mj_step2(m, d)
 

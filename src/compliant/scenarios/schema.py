@@ -31,6 +31,7 @@ from ..models import (
     VirtualSurfaceParams,
 )
 from ..robot.params import RobotParams
+from ..robot.path import PathParams
 from .coerce import ScenarioError, build_dataclass, coerce
 from .source import builtin_names, parse_override, read, set_key
 
@@ -173,6 +174,7 @@ class Scenario:
     sweep: tuple[str, tuple[Any, ...]] | None
     data: dict[str, Any]
     robot: RobotParams | None = None  # a robot scenario: the task on a real arm (SI)
+    path: PathParams | None = None  # a robot scenario's path in the tangent plane
 
     @property
     def samples(self) -> int:
@@ -191,6 +193,7 @@ _SECTIONS = {
     "axis",
     "arm",
     "robot",
+    "path",
     "proximity",
     "supervisor",
     "faults",
@@ -315,6 +318,11 @@ def validate(data: dict[str, Any], where: str) -> Scenario:
         )
     faults = build_dataclass(FaultParams, data.get("faults", {}), "faults")
     _check_faults(faults, duration, dt, supervisor)
+    if data.get("environment", {}).get("friction") and "robot" not in data:
+        raise ScenarioError(
+            "environment.friction: only the robot simulators model a tangent force "
+            "(the one-axis plant and the arm have none)"
+        )
     return Scenario(
         name=data.get("name", where),
         description=data.get("description", ""),
@@ -336,7 +344,21 @@ def validate(data: dict[str, Any], where: str) -> Scenario:
         sweep=sweep,
         data=data,
         robot=_robot(data, units, supervisor, mode) if "robot" in data else None,
+        path=_path(data),
     )
+
+
+def _path(data: dict[str, Any]) -> PathParams | None:
+    """A robot scenario's ``[path]`` (robot scenarios only: the simulated plants have
+    their reference's ``s_travel``)."""
+    if "path" not in data:
+        return None
+    if "robot" not in data:
+        raise ScenarioError(
+            "path: only a robot scenario moves along a [path] (the simulated plants: "
+            "reference.s_travel)"
+        )
+    return build_dataclass(PathParams, data["path"], "path")
 
 
 def _check_faults(faults: FaultParams, duration: float, dt: float, supervisor: Any) -> None:
@@ -364,7 +386,7 @@ def _check_faults(faults: FaultParams, duration: float, dt: float, supervisor: A
 
 
 #: What the robot simulators model of a scenario's ``[environment]``.
-ROBOT_SURFACE = ("x_e", "k_en", "c_e", "changes")
+ROBOT_SURFACE = ("x_e", "k_en", "c_e", "changes", "friction", "strips", "strip_width")
 
 
 def _robot(data: dict[str, Any], units: str, supervisor: Any, mode: str) -> RobotParams:

@@ -1,0 +1,165 @@
+"""A path in the task frame's tangent plane, the motion along it and its feed-rate override.
+
+Compliant motion (the paper's Section 6: the tool travels along the surface while the
+force normal to it is controlled) on a robot: once the force has settled, the tool moves
+along a polyline of waypoints in the tangent plane (the task frame's x and y, from the
+contact point) while the force loop holds the normal force.
+
+- **Motion**: the path length done, ``s``, follows a jerk-limited profile from waypoint
+  to waypoint (``ruckig``, one degree of freedom: speed, acceleration and jerk bounded,
+  each waypoint reached at rest, recomputed every period), so that a robot's motion
+  generator is never handed a step in velocity or acceleration, nor a corner at speed.
+- **Start**: when the force has been within ``settle_band`` of its setpoint (a fraction
+  of it) for ``settle_time`` seconds in a row, the setpoint's rise over.
+- **Feed-rate override**: the speed limit is ``speed`` times the feed, which falls
+  linearly from 1 to ``min_feed`` as the force error grows from ``settle_band`` to
+  ``slow_band`` of the setpoint: a transition onto a stiffer material is not taken at full
+  speed; never below ``min_feed``, so the tool never stalls on the path.
+- **Stop**: on a fault the speed limit goes to 0: the path stops within the acceleration
+  and jerk limits (:meth:`Motion.halt`).
+- **Lateral deviation**: the measured tool's distance from the polyline in the tangent
+  plane, ``d_lat``; beyond ``max_lateral`` it is a fault.
+
+Units: m, s (a robot scenario is SI).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .._numeric import check_params
+
+__all__ = ["Motion", "Path", "PathParams", "feed"]
+
+
+@dataclass(frozen=True, slots=True)
+class PathParams:
+    """The path (module docstring): ``waypoints`` (m, task frame x and y from the contact
+    point; the first is the contact point, ``[0, 0]``), ``speed`` (m/s), ``accel``
+    (m/s^2), ``jerk`` (m/s^3); the start (``settle_band``, a fraction of the setpoint,
+    for ``settle_time`` s); the override (``slow_band``, a fraction of the setpoint, and
+    ``min_feed``, a fraction of ``speed``); ``max_lateral`` (m)."""
+
+    waypoints: tuple[tuple[float, float], ...]
+    speed: float = 0.02
+    accel: float = 0.1
+    jerk: float = 2.0
+    settle_band: float = 0.05
+    settle_time: float = 0.3
+    slow_band: float = 0.3
+    min_feed: float = 0.2
+    max_lateral: float = 0.002
+
+    def __post_init__(self) -> None:
+        check_params(
+            self,
+            positive=(
+                *("speed", "accel", "jerk", "settle_band", "slow_band", "min_feed"),
+                "max_lateral",
+            ),
+            nonnegative=("settle_time",),
+            allow_inf=("max_lateral",),
+        )
+        points = self.waypoints
+        if len(points) < 2 or any(len(p) != 2 for p in points):
+            raise ValueError(
+                f"PathParams.waypoints must be two or more [x, y] points (m), got {points!r}"
+            )
+        if any(not all(math.isfinite(c) for c in p) for p in points):
+            raise ValueError(f"PathParams.waypoints must be finite, got {points!r}")
+        if tuple(points[0]) != (0.0, 0.0):
+            raise ValueError(
+                f"PathParams.waypoints must start at the contact point [0, 0], got {points[0]!r}"
+            )
+        lengths = np.linalg.norm(np.diff(np.array(points, dtype=float), axis=0), axis=1)
+        if np.any(lengths == 0.0):
+            raise ValueError(f"PathParams.waypoints: two in a row are the same point: {points!r}")
+        if not self.settle_band < self.slow_band:
+            raise ValueError(
+                f"PathParams: settle_band ({self.settle_band}) must be below slow_band "
+                f"({self.slow_band}): the feed falls between them"
+            )
+        if self.min_feed > 1.0:
+            raise ValueError(f"PathParams.min_feed must be at most 1, got {self.min_feed!r}")
+
+
+class Path:
+    """A polyline in the tangent plane: its ``length`` (m), the point at a length done
+    (:meth:`point`) and a point's distance from it (:meth:`lateral`)."""
+
+    def __init__(self, waypoints: tuple[tuple[float, float], ...]) -> None:
+        self.points = np.array(waypoints, dtype=float)
+        self._segments = np.diff(self.points, axis=0)
+        self._lengths = np.linalg.norm(self._segments, axis=1)
+        self._starts = np.concatenate([[0.0], np.cumsum(self._lengths)])
+        self.length = float(self._starts[-1])
+
+    def point(self, s: float) -> np.ndarray:
+        """The point (m, task x and y) at path length ``s`` (clipped to the path)."""
+        s = min(max(s, 0.0), self.length)
+        i = min(int(np.searchsorted(self._starts, s, side="right")) - 1, len(self._lengths) - 1)
+        return self.points[i] + (s - self._starts[i]) / self._lengths[i] * self._segments[i]
+
+    def lateral(self, p: np.ndarray) -> float:
+        """The distance (m) of ``p`` (task x and y) from the polyline."""
+        along = np.einsum("ij,ij->i", p - self.points[:-1], self._segments) / self._lengths**2
+        nearest = self.points[:-1] + np.clip(along, 0.0, 1.0)[:, None] * self._segments
+        return float(np.min(np.linalg.norm(p - nearest, axis=1)))
+
+
+def feed(error: float, F_r: float, p: PathParams) -> float:
+    """The feed-rate override (module docstring): 1 for ``|error| <= settle_band F_r``,
+    ``min_feed`` from ``slow_band F_r`` on, linear between."""
+    share = (abs(error) / max(abs(F_r), 1e-12) - p.settle_band) / (p.slow_band - p.settle_band)
+    return 1.0 - (1.0 - p.min_feed) * min(max(share, 0.0), 1.0)
+
+
+class Motion:
+    """The path length done, ``s``, on jerk-limited profiles from waypoint to waypoint, each
+    reached at rest (a corner is never taken at speed), the speed limit set every period
+    (:meth:`step`); ``done`` once it rests at the path's end."""
+
+    def __init__(self, path: Path, p: PathParams, dt: float) -> None:
+        from ruckig import InputParameter, OutputParameter, Ruckig
+
+        self.p = p
+        self._ends = [float(e) for e in path._starts[1:]]  # each waypoint's length done
+        self._otg = Ruckig(1, dt)
+        self._in, self._out = InputParameter(1), OutputParameter(1)
+        i = self._in
+        i.current_position, i.current_velocity, i.current_acceleration = [0.0], [0.0], [0.0]
+        i.target_position, i.target_velocity, i.target_acceleration = [self._ends[0]], [0.0], [0.0]
+        i.max_acceleration, i.max_jerk = [p.accel], [p.jerk]
+        self.s, self.v, self.done = 0.0, 0.0, False
+        self._halted = False
+
+    def step(self, speed: float) -> float:
+        """One period at the speed limit ``speed`` (m/s, > 0): the new ``s``."""
+        from ruckig import Result
+
+        if self.done:
+            return self.s
+        self._in.max_velocity = [speed]
+        result = self._otg.update(self._in, self._out)
+        if result not in (Result.Working, Result.Finished):
+            raise RuntimeError(f"the path's profile failed: ruckig {result}")
+        self._out.pass_to_input(self._in)
+        self.s, self.v = float(self._out.new_position[0]), float(self._out.new_velocity[0])
+        if result == Result.Finished:
+            self._ends.pop(0)
+            self.done = self._halted or not self._ends
+            if not self.done:  # on to the next waypoint, from rest
+                self._in.target_position = [self._ends[0]]
+        return self.s
+
+    def halt(self) -> float:
+        """One period of braking to rest where the path is (a fault: the path stops there)."""
+        from ruckig import ControlInterface
+
+        self._halted = True
+        self._in.control_interface = ControlInterface.Velocity
+        self._in.target_velocity = [0.0]
+        return self.step(self.p.speed)
