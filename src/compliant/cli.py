@@ -150,7 +150,8 @@ def run_command(
     mcap: bool,
     view: str | None,
 ) -> None:
-    """Run SCENARIO (a built-in name or a TOML file) and write its files to --out."""
+    """Run SCENARIO (a built-in name or a TOML file) and write its files to --out (a robot
+    scenario: on the project's arm model, as compliant robot --robot arm)."""
     from .report.figures import plot_proximity, plot_run
     from .report.labels import describe
     from .report.outputs import claim, write_atomic, write_cases, write_json
@@ -159,6 +160,9 @@ def run_command(
     if view is not None:
         _require_view()  # refused before the run, not after it
     loaded = load(scenario, overrides)
+    if loaded.robot is not None:
+        _on_robot(loaded, "arm", "", out, False, None, mcap, view)
+        return
     claim(out, "run", now=False)  # a bad --out is refused before the run
     durations = [case.duration for _, case in case_scenarios(loaded)]
     before = [sum(durations[:i]) for i in range(len(durations))]
@@ -320,9 +324,13 @@ def _verdict_line(v: dict[str, Any]) -> str:
 @cli.command("robot")
 @click.argument("scenario")
 @click.option(
-    "--robot", "kind", type=click.Choice(["franka", "ur"]), required=True, help="The robot."
+    "--robot",
+    "kind",
+    type=click.Choice(["franka", "ur", "arm"]),
+    required=True,
+    help="The robot (arm: the project's 7-DOF arm model, in process, no --host).",
 )
-@click.option("--host", required=True, help="The robot's address (the simulator: 127.0.0.1).")
+@click.option("--host", default=None, help="The robot's address (the simulator: 127.0.0.1).")
 @click.option("--out", "out", required=True, type=FOLDER, help="Output folder.")
 @click.option("--dry-run", is_flag=True, help="Connect, read, compute and log; send nothing.")
 @click.option(
@@ -339,7 +347,7 @@ def _verdict_line(v: dict[str, Any]) -> str:
 def robot_command(
     scenario: str,
     kind: str,
-    host: str,
+    host: str | None,
     out: Path,
     dry_run: bool,
     realtime: str | None,
@@ -348,19 +356,40 @@ def robot_command(
     view: str | None,
 ) -> None:
     """Run SCENARIO's force task on a robot; write its files to --out."""
+    loaded = load(scenario, overrides)
+    if loaded.robot is None:
+        raise ScenarioError(f"{loaded.name}: not a robot scenario (it has no [robot])")
+    if (host is None) != (kind == "arm"):
+        raise ValueError(
+            "--robot arm runs in process and takes no --host"
+            if kind == "arm"
+            else f"--robot {kind} needs --host (the simulator: 127.0.0.1)"
+        )
+    _on_robot(loaded, kind, host or "", out, dry_run, realtime, mcap, view)
+
+
+def _on_robot(
+    loaded: Any,
+    kind: str,
+    host: str,
+    out: Path,
+    dry_run: bool,
+    realtime: str | None,
+    mcap: bool,
+    view: str | None,
+) -> None:
+    """A robot scenario's task on ``kind`` (``compliant robot``; ``compliant run`` on the
+    arm model): its files written to ``out``, a figure of its path, the exit status."""
     from .control import ControlStage
     from .report.outputs import claim, write_atomic, write_json
     from .robot.loop import run_robot
     from .scenarios import build_compensator
     from .sim import Result
 
-    loaded = load(scenario, overrides)
-    if loaded.robot is None:
-        raise ScenarioError(f"{loaded.name}: not a robot scenario (it has no [robot])")
     claim(out, "run", now=False)
     if realtime is None:
         realtime = "ignore" if host in ("127.0.0.1", "localhost") else "enforce"
-    robot = _robot(kind, host, realtime, dry_run, loaded.dt)
+    robot = _robot(kind, host, realtime, dry_run, loaded)
     stage = ControlStage(build_compensator(loaded), loaded.supervisor)
     folder = claim(out, "run")
     stream = None if view is None else _stream(folder, loaded.name, live=view == "live")
@@ -384,6 +413,15 @@ def robot_command(
         summary["verdict"] = pressed.summary()["verdict"]
         summary["stable"] = summary["verdict"]["stable"]
     write_json(folder / "summary.json", summary)
+    drawn = True
+    if loaded.path is not None:
+        from .report.figures import plot_wipe
+
+        title = f"{loaded.name} on {kind}: {loaded.description}"
+        strips = loaded.surface.strips
+        drawn = _drawn(
+            folder / "wipe.png", functools.partial(plot_wipe, result, strips, title=title)
+        )
     if mcap:
         from .report.mcap_log import write_mcap
 
@@ -397,13 +435,26 @@ def robot_command(
     )
     for fault in result.meta["faults"]:
         click.echo(f"fault at {fault['t']:.3f} s: {fault['kind']}: {fault['detail']}")
-    if not summary["verdict"]["ok"] or result.meta["ending"] != "completed":
+    if loaded.path is not None:
+        m = result.meta
+        click.echo(
+            f"path: {m['path_done']:.0%} done, force within 10% over {m['force_in_band']:.0%} "
+            f"of it, peak {m['F_n_peak']:.3g} N, at most {m['d_lat_max'] * 1e3:.3g} mm off"
+        )
+    if not summary["verdict"]["ok"] or result.meta["ending"] != "completed" or not drawn:
         sys.exit(1)  # the one rule of every command: the task not done as asked
 
 
-def _robot(kind: str, host: str, realtime: str, dry_run: bool, dt: float) -> Any:
+def _robot(kind: str, host: str, realtime: str, dry_run: bool, scenario: Any) -> Any:
     """The robot interface of ``kind`` at ``host`` (its extra, or a one-line refusal)."""
+    dt = scenario.dt
     try:
+        if kind == "arm":
+            if dry_run:
+                raise ValueError("--dry-run: the arm model in process has nothing to protect")
+            from .robot.arm_robot import ArmRobot
+
+            return ArmRobot(scenario)
         if kind == "franka":
             from .robot.franka import Franka
 

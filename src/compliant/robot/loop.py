@@ -258,7 +258,7 @@ class _Walk:
         inside = np.abs(c["F"] - c["F_target"]) <= band
         return {
             "path_length_m": self.path.length,
-            "path_done": float(c["s"][-1] / self.path.length) if len(ds) else 0.0,
+            "path_done": round(float(c["s"][-1] / self.path.length), 9) if len(ds) else 0.0,
             "force_in_band": float(np.sum(ds[inside & force]) / self.path.length),
             "F_n_peak": float(np.max(c["F"][force], initial=0.0)),
             "d_lat_max": float(np.max(c["d_lat"], initial=0.0)),

@@ -104,10 +104,16 @@ def base_to_task(frame: np.ndarray) -> np.ndarray:
 
 
 class URSim:
-    """The emulated controller and its arm (module docstring), stepped every period."""
+    """The emulated controller and its arm (module docstring), stepped every period
+    (``period``: the controller's, unless given: :mod:`compliant.robot.arm_robot`)."""
 
     def __init__(
-        self, scenario: Any, *, controller: str = "e-series", freeze_wrench_after: float = math.inf
+        self,
+        scenario: Any,
+        *,
+        controller: str = "e-series",
+        freeze_wrench_after: float = math.inf,
+        period: float | None = None,
     ) -> None:
         env = scenario.surface
         params = SurfaceParams(
@@ -120,7 +126,7 @@ class URSim:
         )
         self.surface = Surface(params)
         self.version, self.polyscope, frequency = CONTROLLERS[controller]
-        self.period = 1.0 / frequency
+        self.period = 1.0 / frequency if period is None else period  # s: the controller's
         self.arm = Arm(ARM, self.period)
         self.q_d = self.arm.start(np.array(TIP_START))
         self.qd_d = np.zeros(self.arm.model.nv)

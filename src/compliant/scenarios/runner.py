@@ -113,8 +113,8 @@ def run(scenario: Scenario, progress: Callable[[float], None] | None = None) -> 
     ``progress`` is told the simulated time (s) every few thousand samples."""
     if scenario.robot is not None:
         raise ScenarioError(
-            f"{scenario.name} is a robot scenario: run it with compliant robot "
-            f"(try it first on the simulator: compliant robot-sim franka {scenario.name})"
+            f"{scenario.name} is a robot scenario: run it with compliant robot (on the arm "
+            f"model: compliant run {scenario.name}; on a simulator: compliant robot-sim)"
         )
     plant = "axis" if scenario.arm is None else "arm"
     require_memory(
