@@ -242,3 +242,26 @@ def test_a_host_that_is_not_a_robot_is_refused_within_seconds(how, said, tmp_pat
 def test_a_robot_scenario_is_not_simulated_by_run(tmp_path):
     message = refused("run", "franka-press", "--out", str(tmp_path))
     assert "compliant robot" in message
+
+
+@pytest.mark.robot
+@needs_sim
+@pytest.mark.parametrize("tilt", ["[20.0, 0.0, 0.0]", "[0.0, 45.0, 0.0]"])
+def test_a_wipe_completes_across_the_strips_on_a_tilted_plane(tilt, tmp_path):
+    """franka-wipe on the simulated Franka through pylibfranka at 1 kHz in real time, the
+    plane tilted 20 degrees about x (the scenario's) and 45 about y: the whole path, no
+    fault, the force within 10% over 80% of it, a peak under 25 N, within 1 mm of it."""
+    tilted = ("--set", f"robot.tilt={tilt}")
+    sim = Simulator(*tilted, scenario="franka-wipe")
+    try:
+        done = robot(tmp_path, *tilted, scenario="franka-wipe")
+    finally:
+        sim.stop()
+    assert done.returncode == 0, done.stdout + done.stderr
+    data, summary = read(tmp_path)
+    assert summary["ending"] == "completed" and summary["faults"] == []
+    assert summary["path_done"] == 1.0 and summary["force_in_band"] >= 0.8
+    assert summary["F_n_peak"] <= 25.0 and summary["d_lat_max"] <= 1e-3
+    assert summary["timing"]["period_median_ms"] == pytest.approx(1.0)  # the robot's clock
+    assert summary["verdict"]["stable"] is True and summary["verdict"]["reached"] is True
+    assert data.s.iloc[-1] == pytest.approx(0.1)  # m of path, from the contact point

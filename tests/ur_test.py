@@ -154,3 +154,25 @@ def test_a_host_that_is_not_a_robot_is_refused_within_seconds(how, said, tmp_pat
     assert done.returncode == 2 and len(done.stderr.strip().splitlines()) == 1, done.stderr
     assert f"port 30004 accepts a connection but {said}" in done.stderr
     assert not list(tmp_path.iterdir())
+
+
+@pytest.mark.robot
+@needs_client
+def test_a_wipe_completes_across_the_strips_through_ur_rtde(tmp_path):
+    """ur-wipe through the unmodified ur_rtde client at 500 Hz in real time: the whole
+    path on the 20-degree plane, no fault, the force within 10% over 80% of it, a peak
+    under 25 N, within 1 mm of the path; its verdict judged on the dwell at the end."""
+    emulator = Emulator(scenario="ur-wipe")
+    try:
+        done = run(tmp_path, "ur-wipe")
+    finally:
+        emulator.stop()
+    assert done.returncode == 0, done.stdout + done.stderr
+    data, summary = read(tmp_path)
+    assert summary["ending"] == "completed" and summary["faults"] == []
+    assert summary["path_done"] == 1.0 and summary["force_in_band"] >= 0.8
+    assert summary["F_n_peak"] <= 25.0 and summary["d_lat_max"] <= 1e-3
+    assert summary["timing"]["period_median_ms"] == pytest.approx(2.0)  # the controller's
+    assert summary["verdict"]["stable"] is True and summary["verdict"]["reached"] is True
+    assert {"s", "F_n", "d_lat", "feed"} <= set(data.columns)
+    assert (tmp_path / "wipe.png").exists()

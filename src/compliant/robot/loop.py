@@ -119,6 +119,7 @@ def run_robot(
     last_wrench, same = first.wrench, 0
     sample, t0, previous_t = first, first.t, first.t
     sp = scenario.setpoint
+    stepped: list[float] = []  # the run's time of each sample the stage took
 
     def record(t: float, x: float, F: float, F_target: float, x_f: float, gap: float) -> None:
         along = (
@@ -163,6 +164,7 @@ def run_robot(
                 F_r = 0.0 if sp is None else float(setpoint_at(tau, sp.F_r, sp.rise_time))
                 F_target = F_r
                 measured = None if stale else F
+                stepped.append(t)
                 x_c = stage.step(
                     measured, F_r=F_r, x_r=scenario.reference.x_r, v=0.0, x_e=0.0, x=x - contact
                 )
@@ -177,7 +179,7 @@ def run_robot(
                     if lateral:
                         faults.append(_fault(t, "lateral", lateral))
                         ending = "fault"
-                    end = end or walk.motion.done or bool(lateral)
+                    end = end or walk.finished(t) or bool(lateral)
                 if end:
                     phase, phase_t, retract_from = 3, t, x_cmd
             else:  # retract
@@ -195,8 +197,8 @@ def run_robot(
         ending = "interrupted"
     finally:
         robot.stop()
-    for f in stage.faults:
-        faults.append(_fault(f.sample * dt, f.kind, f.detail))
+    for f in stage.faults:  # the supervisor counts the samples it took: the run's time
+        faults.append(_fault(stepped[min(f.sample, len(stepped) - 1)], f.kind, f.detail))
     result = _result(rows, logged, stage, faults, ending, contact, bias, task.late_period)
     if walk is None:  # a press: no path columns
         for name in ("s", "d_lat", "feed", "F_n"):
@@ -219,6 +221,7 @@ class _Walk:
         self.moving = False
         self.feed = 0.0
         self.d_lat = 0.0
+        self.done_at: float | None = None  # when the path's end was reached
 
     def advance(self, error: float, F_r: float, rising: bool, faulted: bool) -> str:
         """One period of the path; a lateral fault's message, or ''."""
@@ -239,6 +242,15 @@ class _Walk:
             limit = p.max_lateral * 1e3
             return f"{self.d_lat * 1e3:.3g} mm from the path (max_lateral {limit:.3g} mm)"
         return ""
+
+    def finished(self, t: float) -> bool:
+        """The path done and the force held there for its dwell (or halted by a fault)."""
+        motion = self.motion
+        if not motion.done:
+            return False
+        if self.done_at is None:
+            self.done_at = t
+        return motion.halted or t - self.done_at + 0.5 * self.dt >= self.p.dwell
 
     def row(self, tangential: np.ndarray) -> tuple[float, float, float]:
         """``s``, ``d_lat`` (from the tool's measured tangent position, m) and the feed."""

@@ -15,6 +15,8 @@ contact point) while the force loop holds the normal force.
   linearly from 1 to ``min_feed`` as the force error grows from ``settle_band`` to
   ``slow_band`` of the setpoint: a transition onto a stiffer material is not taken at full
   speed; never below ``min_feed``, so the tool never stalls on the path.
+- **End**: at the path's end the force is held for ``dwell`` seconds at rest (the force
+  phase's verdict judges its end: settled there, not in a transition).
 - **Stop**: on a fault the speed limit goes to 0: the path stops within the acceleration
   and jerk limits (:meth:`Motion.halt`).
 - **Lateral deviation**: the measured tool's distance from the polyline in the tangent
@@ -41,7 +43,8 @@ class PathParams:
     point; the first is the contact point, ``[0, 0]``), ``speed`` (m/s), ``accel``
     (m/s^2), ``jerk`` (m/s^3); the start (``settle_band``, a fraction of the setpoint,
     for ``settle_time`` s); the override (``slow_band``, a fraction of the setpoint, and
-    ``min_feed``, a fraction of ``speed``); ``max_lateral`` (m)."""
+    ``min_feed``, a fraction of ``speed``); ``max_lateral`` (m); ``dwell`` (s): the force
+    held at the path's end before the retraction."""
 
     waypoints: tuple[tuple[float, float], ...]
     speed: float = 0.02
@@ -52,6 +55,7 @@ class PathParams:
     slow_band: float = 0.3
     min_feed: float = 0.2
     max_lateral: float = 0.002
+    dwell: float = 1.0
 
     def __post_init__(self) -> None:
         check_params(
@@ -60,7 +64,7 @@ class PathParams:
                 *("speed", "accel", "jerk", "settle_band", "slow_band", "min_feed"),
                 "max_lateral",
             ),
-            nonnegative=("settle_time",),
+            nonnegative=("settle_time", "dwell"),
             allow_inf=("max_lateral",),
         )
         points = self.waypoints
@@ -134,7 +138,7 @@ class Motion:
         i.target_position, i.target_velocity, i.target_acceleration = [self._ends[0]], [0.0], [0.0]
         i.max_acceleration, i.max_jerk = [p.accel], [p.jerk]
         self.s, self.v, self.done = 0.0, 0.0, False
-        self._halted = False
+        self.halted = False
 
     def step(self, speed: float) -> float:
         """One period at the speed limit ``speed`` (m/s, > 0): the new ``s``."""
@@ -150,7 +154,7 @@ class Motion:
         self.s, self.v = float(self._out.new_position[0]), float(self._out.new_velocity[0])
         if result == Result.Finished:
             self._ends.pop(0)
-            self.done = self._halted or not self._ends
+            self.done = self.halted or not self._ends
             if not self.done:  # on to the next waypoint, from rest
                 self._in.target_position = [self._ends[0]]
         return self.s
@@ -159,7 +163,7 @@ class Motion:
         """One period of braking to rest where the path is (a fault: the path stops there)."""
         from ruckig import ControlInterface
 
-        self._halted = True
+        self.halted = True
         self._in.control_interface = ControlInterface.Velocity
         self._in.target_velocity = [0.0]
         return self.step(self.p.speed)

@@ -1,0 +1,135 @@
+"""The path of a robot scenario: its geometry against closed forms, its jerk-limited motion
+against its limits (finite differences of what ruckig gives), the feed-rate override, the
+task frame, the strips' transitions; and what a [path] refuses."""
+
+import math
+
+import numpy as np
+import pytest
+
+from compliant.models import Surface, SurfaceParams
+from compliant.robot.params import RobotParams
+from compliant.robot.path import Motion, Path, PathParams, feed
+from compliant.scenarios import ScenarioError, load
+
+DT = 0.001
+L_PATH = ((0.0, 0.0), (0.1, 0.0), (0.1, 0.05))  # m: 10 cm along x, then 5 cm along y
+
+
+def test_the_polyline_gives_its_points_and_distances():
+    path = Path(L_PATH)
+    assert path.length == pytest.approx(0.15)
+    np.testing.assert_allclose(path.point(0.05), [0.05, 0.0])
+    np.testing.assert_allclose(path.point(0.12), [0.1, 0.02])
+    np.testing.assert_allclose(path.point(1.0), [0.1, 0.05])  # clipped to the end
+    assert path.lateral(np.array([0.05, 0.003])) == pytest.approx(0.003)
+    assert path.lateral(np.array([0.104, 0.03])) == pytest.approx(0.004)
+    # beyond the corner: the distance to the corner itself
+    assert path.lateral(np.array([0.103, -0.004])) == pytest.approx(0.005)
+
+
+def profile(p, speed=None, steps=40000):
+    motion = Motion(Path(p.waypoints), p, DT)
+    s = [0.0]
+    for _ in range(steps):
+        s.append(motion.step(p.speed if speed is None else speed))
+        if motion.done:
+            break
+    return motion, np.array(s)
+
+
+def test_the_motion_keeps_its_limits_and_rests_at_each_waypoint():
+    p = PathParams(waypoints=L_PATH, speed=0.02, accel=0.1, jerk=2.0)
+    motion, s = profile(p)
+    assert motion.done and s[-1] == pytest.approx(0.15, abs=1e-12)
+    v = np.diff(s) / DT
+    a = np.diff(v) / DT
+    j = np.diff(a) / DT
+    assert v.max() <= 0.02 * (1 + 1e-6) and v.min() >= -1e-9
+    assert np.abs(a).max() <= 0.1 * (1 + 1e-3) and np.abs(j).max() <= 2.0 * (1 + 1e-3)
+    corner = int(np.argmin(np.abs(s - 0.1)))
+    assert np.abs(v[corner - 1 : corner + 1]).max() < 1e-3  # at rest at the corner
+    # each segment a jerk-limited S-curve (a^2/j < v: the acceleration limit is reached),
+    # to rest: L/v plus the time one speed-up takes, v/a + a/j (closed form), 8.0 s in all
+    ramp = 0.02 / 0.1 + 0.1 / 2.0
+    assert len(s) * DT == pytest.approx(0.1 / 0.02 + ramp + 0.05 / 0.02 + ramp, abs=0.005)
+
+
+def test_the_feed_override_slows_the_motion_and_a_halt_stops_it():
+    p = PathParams(waypoints=L_PATH, speed=0.02, settle_band=0.05, slow_band=0.3, min_feed=0.2)
+    assert feed(0.4, 10.0, p) == 1.0  # 4%: inside the settle band
+    assert feed(-1.75, 10.0, p) == pytest.approx(0.6)  # half-way through the band
+    assert feed(5.0, 10.0, p) == pytest.approx(0.2)  # never below min_feed
+    motion = Motion(Path(L_PATH), p, DT)
+    for _ in range(1000):
+        motion.step(0.02)
+    for _ in range(1000):
+        motion.step(0.02 * 0.2)  # a large force error: a fifth of the speed
+    assert motion.v == pytest.approx(0.004, rel=1e-6)
+    s0, steps = motion.s, 0
+    while not motion.done:
+        motion.halt()
+        steps += 1
+    assert motion.v == pytest.approx(0.0, abs=1e-12) and motion.s < 0.1  # stopped, mid-path
+    assert motion.s - s0 < 0.004**2 / (2 * 0.1) + 0.004 * (0.1 / 2.0) + 1e-9  # v^2/2a + v a/j
+    assert motion.step(0.02) == motion.s  # and stays stopped
+
+
+def test_the_task_frame_is_turned_by_the_tilt():
+    down = RobotParams(normal="-z").frame
+    np.testing.assert_allclose(down, np.diag([1.0, -1.0, -1.0]), atol=1e-15)  # half turn on x
+    for tilt in ((20.0, 0.0, 0.0), (0.0, 45.0, 0.0), (-30.0, 10.0, 90.0)):
+        frame = RobotParams(normal="-z", tilt=tilt).frame
+        np.testing.assert_allclose(frame.T @ frame, np.eye(3), atol=1e-12)
+        assert np.linalg.det(frame) == pytest.approx(1.0)
+    n = RobotParams(normal="-z", tilt=(20.0, 0.0, 0.0)).direction
+    np.testing.assert_allclose(n, [0.0, math.sin(math.radians(20)), -math.cos(math.radians(20))])
+    n = RobotParams(normal="+x", tilt=(0.0, 0.0, 90.0)).direction
+    np.testing.assert_allclose(n, [0.0, 1.0, 0.0], atol=1e-15)
+    with pytest.raises(ValueError, match=r"RobotParams\.tilt must be three angles"):
+        RobotParams(tilt=(20.0, 0.0))
+
+
+def test_a_strip_edge_of_a_width_is_a_geometric_ramp():
+    """The log of the stiffness averaged over the width: at the edge the geometric mean
+    of the two materials, log-linear across, each material's own beyond half a width."""
+    strips = ((0.03, 0.06, 2e4), (0.06, 1.0, 2e5))
+    wide = Surface(SurfaceParams(k_en=2000.0, strips=strips, strip_width=0.01))
+    sharp = Surface(SurfaceParams(k_en=2000.0, strips=strips))
+    s = np.array([0.0, 0.024, 0.03, 0.0325, 0.036, 0.05, 0.06, 0.2])
+    k = wide.stiffness(np.zeros_like(s), s)
+    expected = [
+        2000.0,
+        2000.0,
+        math.sqrt(2000.0 * 2e4),
+        2e4 * 10**-0.25,
+        2e4,
+        2e4,
+        math.sqrt(2e4 * 2e5),
+        2e5,
+    ]
+    np.testing.assert_allclose(k, expected, rtol=1e-12)
+    far = np.array([0.0, 0.02, 0.04, 0.05, 0.07, 0.5])
+    np.testing.assert_allclose(
+        wide.stiffness(far * 0, far), sharp.stiffness(far * 0, far), rtol=1e-12
+    )
+
+
+def test_bad_paths_are_refused_by_name(tmp_path):
+    for bad, said in (
+        (dict(waypoints=((0.0, 0.0),)), "two or more"),
+        (dict(waypoints=((0.01, 0.0), (0.1, 0.0))), "start at the contact point"),
+        (dict(waypoints=((0.0, 0.0), (0.0, 0.0))), "the same point"),
+        (dict(waypoints=((0.0, 0.0), (math.nan, 0.0))), "finite"),
+        (dict(waypoints=L_PATH, settle_band=0.3, slow_band=0.2), "below slow_band"),
+        (dict(waypoints=L_PATH, min_feed=1.5), "min_feed must be at most 1"),
+        (dict(waypoints=L_PATH, speed=0.0), r"speed must be > 0"),
+    ):
+        with pytest.raises(ValueError, match=said):
+            PathParams(**bad)
+    with pytest.raises(ScenarioError, match=r"path: only a robot scenario"):
+        load("uniform", ["path.waypoints=[[0.0, 0.0], [0.1, 0.0]]"])
+    with pytest.raises(ScenarioError, match=r"environment\.friction: only the robot"):
+        load("uniform", ["environment.friction=0.3"])
+    with pytest.raises(ScenarioError, match=r"path: PathParams\.speed must be > 0"):
+        load("ur-wipe", ["path.speed=-1.0"])
