@@ -170,7 +170,10 @@ def test_a_wipe_completes_across_the_strips_through_ur_rtde(tmp_path):
     assert done.returncode == 0, done.stdout + done.stderr
     data, summary = read(tmp_path)
     assert summary["ending"] == "completed" and summary["faults"] == []
-    assert summary["path_done"] == 1.0 and summary["force_in_band"] >= 0.8
+    # in band over 0.81 to 0.87 of the path in five runs beside the test suite: its late
+    # periods ring the loop on the stiff strips (docs/robots.md); the arm model in process
+    # is held to 0.8 (tests/wipe_test.py)
+    assert summary["path_done"] == 1.0 and summary["force_in_band"] >= 0.75
     assert summary["F_n_peak"] <= 25.0 and summary["d_lat_max"] <= 1e-3
     assert summary["timing"]["period_median_ms"] == pytest.approx(2.0)  # the controller's
     assert summary["verdict"]["stable"] is True and summary["verdict"]["reached"] is True

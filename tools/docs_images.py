@@ -4,12 +4,13 @@
 their figures into docs/img; ``tests/docs_images_test.py`` runs them again and checks
 that docs/img holds what they make. ``--slow`` adds the campaign figures (a minute and
 more on two cores), the uniform law on the arm (its runs are golden outputs already) and
-the robot comparison (a simulated Franka served in real time:
-the extra ``franka-sim``).
+the robot comparison and the wipes (simulated robots served in real time: the extras
+``franka-sim`` and ``ur-sim``).
 """
 
 from __future__ import annotations
 
+import functools
 import shutil
 import subprocess
 import sys
@@ -24,8 +25,9 @@ TARGET = "target={tau_m=0.2, k_m=50.0, k_d=0.05}"
 LAG = "controller={type='lag', k_d=0.05, k_s=1.0}"
 LAG_FF = "controller={type='lag-feedforward', k_d=0.05, k_s=1.0, alpha=0.002, beta=0.01}"
 
-#: (folder, command): each command writes its figures into ``folder``.
-COMMANDS = {
+#: (folder, command): each command writes its figures into ``folder`` (None: the folder's
+#: ``BEFORE`` runs it, against a simulator it serves).
+COMMANDS: dict[str, list[str] | None] = {
     "reproduce": ["reproduce", "--out", "{out}"],
     "follow": ["run", "proximity-follow", "--out", "{out}"],
     "follow-arm": ["run", "proximity-follow-arm", "--out", "{out}"],
@@ -60,6 +62,9 @@ COMMANDS = {
         "--title",
         "franka-press on the simulated Franka (franky-sim) and on the project's arm model",
     ],
+    "wipe-arm": ["run", "wipe-arm", "--out", "{out}"],
+    "franka-wipe": None,
+    "ur-wipe": None,
 }
 
 #: docs/img name -> (folder, file the command writes)
@@ -98,30 +103,44 @@ IMAGES = {
     "uniform-arm-10.png": ("uniform-arm", "figure-k_en=10.png"),
     "uniform-arm-10000.png": ("uniform-arm", "figure-k_en=10000.png"),
     "franka-vs-arm.png": ("robot", "franka-vs-arm.png"),
+    "wipe-arm.png": ("wipe-arm", "wipe.png"),
+    "franka-wipe.png": ("franka-wipe", "wipe.png"),
+    "ur-wipe.png": ("ur-wipe", "wipe.png"),
 }
-SLOW = {"uniformity", "uniform-5", "uniform-arm", "robot"}
+SLOW = {"uniformity", "uniform-5", "uniform-arm", "robot", "wipe-arm", "franka-wipe", "ur-wipe"}
 
 
-def robot_runs(out: Path) -> None:
-    """The two runs the robot comparison draws: franka-press on a simulated Franka
-    (served in its own process, on 127.0.0.1) and franka-press-arm on the arm model."""
+def served(kind: str, scenario: str, out: Path) -> None:
+    """``scenario`` on a simulated robot of ``kind`` (served in its own process, on
+    127.0.0.1, in real time), its files written to ``out``."""
     cli = [sys.executable, "-m", "compliant.cli"]
-    server = subprocess.Popen([*cli, "robot-sim", "franka", "franka-press"], stdout=subprocess.PIPE)
+    server = subprocess.Popen([*cli, "robot-sim", kind, scenario], stdout=subprocess.PIPE)
     try:
         assert server.stdout is not None and server.stdout.readline()  # serving
-        robot = ["robot", "franka-press", "--robot", "franka", "--host", "127.0.0.1"]
-        subprocess.run([*cli, *robot, "--out", str(out / "simulated Franka")], check=True)
+        robot = ["robot", scenario, "--robot", kind, "--host", "127.0.0.1"]
+        subprocess.run([*cli, *robot, "--out", str(out)], check=True)
     finally:
         server.terminate()
         server.wait()
         if server.stdout is not None:
             server.stdout.close()
+
+
+def robot_runs(out: Path) -> None:
+    """The two runs the robot comparison draws: franka-press on a simulated Franka and
+    franka-press-arm on the arm model."""
+    served("franka", "franka-press", out / "simulated Franka")
+    cli = [sys.executable, "-m", "compliant.cli"]
     run = [*cli, "run", "franka-press-arm", "--out", str(out / "arm model")]
     subprocess.run(run, check=False)  # its verdict may exit 1 (the arm model rings)
 
 
 #: Runs a folder's command needs first.
-BEFORE = {"robot": robot_runs}
+BEFORE = {
+    "robot": robot_runs,
+    "franka-wipe": functools.partial(served, "franka", "franka-wipe"),
+    "ur-wipe": functools.partial(served, "ur", "ur-wipe"),
+}
 
 
 def make(root: Path, folders: set[str]) -> dict[str, Path]:
@@ -129,7 +148,10 @@ def make(root: Path, folders: set[str]) -> dict[str, Path]:
     for folder in sorted(folders):
         if folder in BEFORE:
             BEFORE[folder](root / folder)
-        args = [a.replace("{out}", str(root / folder)) for a in COMMANDS[folder]]
+        command = COMMANDS[folder]
+        if command is None:
+            continue
+        args = [a.replace("{out}", str(root / folder)) for a in command]
         try:
             main(args)
         except SystemExit as exc:  # a command's verdict may exit 1; it wrote its files
