@@ -239,9 +239,20 @@ def test_a_host_that_is_not_a_robot_is_refused_within_seconds(how, said, tmp_pat
     assert not list(tmp_path.iterdir())
 
 
-def test_a_robot_scenario_is_not_simulated_by_run(tmp_path):
-    message = refused("run", "franka-press", "--out", str(tmp_path))
-    assert "compliant robot" in message
+def test_a_robot_scenario_runs_on_the_arm_model_not_on_the_one_axis_plant(tmp_path):
+    """compliant run on a robot scenario: the arm model in process (its phases, its files);
+    the one-axis simulation refuses it, saying where it runs."""
+    from compliant.scenarios import ScenarioError, load, run
+
+    done = subprocess.run(
+        [*COMPLIANT, "run", "franka-press", "--out", str(tmp_path / "p")],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert "pressing at" in done.stdout and (tmp_path / "p" / "summary.json").exists()
+    with pytest.raises(ScenarioError, match="compliant run franka-press"):
+        run(load("franka-press"))
 
 
 @pytest.mark.robot
