@@ -52,6 +52,8 @@ COUNTER_WINDOW = 1024
 
 def _finite_float(value: Any) -> float | None:
     """``value`` as a finite float (any real number type, numpy's included), else None."""
+    if type(value) is float:  # the loop's own floats: no abstract-class check (the fast path)
+        return value if value - value == 0.0 else None
     if isinstance(value, bool) or not isinstance(value, numbers.Real):
         return None
     try:
@@ -302,6 +304,7 @@ class Supervisor(Wrapper):
         self.dt = compensator.params.dt  # the period: the compensator's
         self._retract = -1.0 if compensator.mode == "admittance" else 1.0  # away from the surface
         self._F_index = compensator.inputs.index("F")
+        self._others = tuple(i for i in range(len(compensator.inputs)) if i != self._F_index)
         for name, _, _ in params.gain_bounds:
             if name not in compensator.integrals and not hasattr(compensator.state, name):
                 raise ValueError(
@@ -429,8 +432,7 @@ class Supervisor(Wrapper):
         command: float | None = None
         if not s.faulted:
             F = self._measurement(inputs[self._F_index], counter)
-            others = [v for i, v in enumerate(inputs) if i != self._F_index]
-            if F is not None and any(_finite_float(v) is None for v in others):
+            if F is not None and any(_finite_float(inputs[i]) is None for i in self._others):
                 self._fault("non-finite", f"inputs {inputs!r:.80}")
                 F = None
             if F is not None and s.steps < p.tare_samples:  # taring: free-space samples, x_f held
@@ -460,10 +462,14 @@ class Supervisor(Wrapper):
         s.x_f, s.rate = limit_command(
             target, s.x_f, s.rate, self.dt, p.x_f_max, p.rate_max, p.accel_max, target_rate
         )
-        outward = frozen is not None and any(
-            (value > hi and value > frozen[name]) or (value < lo and value < frozen[name])
-            for name, lo, hi in p.gain_bounds
-            for value in (getattr(self.inner.state, name),)
+        outward = (
+            frozen is not None
+            and bool(p.gain_bounds)
+            and any(
+                (value > hi and value > frozen[name]) or (value < lo and value < frozen[name])
+                for name, lo, hi in p.gain_bounds
+                for value in (getattr(self.inner.state, name),)
+            )
         )
         if frozen:  # anti-windup (graded with the lag), projection on the bounds (whole)
             kept = 0.0 if outward else integration(s.x_f, target, self._lag)
