@@ -39,12 +39,18 @@ def wipe(name="wipe-arm", *sets):
     return scenario, robot, result
 
 
-def test_the_wipe_holds_its_force_across_the_strips_and_completes():
+@pytest.fixture(scope="module")
+def wiped():
+    """wipe-arm as the scenario says, run once for the tests that read it."""
+    return wipe()
+
+
+def test_the_wipe_holds_its_force_across_the_strips_and_completes(wiped):
     """wipe-arm: 10 cm at up to 2 cm/s across 2,000, 20,000 and 200,000 N/m, friction 0.3,
     a 20-degree plane, the uniform law on the normal: the whole path, no fault, the force
     within 10% over at least 80% of it, a peak under 25 N, the tool within 1 mm of the
     path; the override cut the speed at the transitions and never let it exceed 2 cm/s."""
-    scenario, _, r = wipe()
+    scenario, _, r = wiped
     m = r.meta
     assert m["ending"] == "completed" and m["faults"] == []
     assert m["path_done"] == 1.0 and m["path_length_m"] == pytest.approx(0.1)
@@ -75,19 +81,25 @@ def test_tilting_the_task_frame_changes_no_figure():
         assert abs(m["d_lat_max"] - base["d_lat_max"]) <= 1e-5, tilt
 
 
-def test_the_wrist_sensor_reads_coulombs_friction_along_the_path():
+def test_the_wrist_sensor_reads_coulombs_friction_along_the_path(wiped):
     """On the softest strip at full speed the tool drags the surface along the path with
     0.3 times the normal force: the wrist F/T sensor's reading (MuJoCo's, with the tool's
-    inertia in it) along the path's direction, against 0.3 F_n within 5%."""
-    scenario, robot, r = wipe()
+    inertia in it) along the path's direction, against 0.3 F_n within 5%; none without
+    friction."""
+    scenario, robot, r = wiped
     c = r.columns
     frame = scenario.robot.frame
     cruise = (c["phase"] == 2) & (c["s"] > 0.005) & (c["s"] < 0.025) & (c["feed"] == 1.0)
     wrench = np.array([s.wrench[:3] for s in robot.samples[: len(c["t"])]])
     along, normal = wrench @ frame[:, 0], wrench @ frame[:, 2]
     np.testing.assert_allclose(along[cruise], 0.3 * normal[cruise], rtol=0.05)
-    frictionless = wipe("wipe-arm", "environment.friction=0.0")
-    assert frictionless[2].meta["faults"] == []
+    scenario, robot, r = wipe(
+        "wipe-arm", "environment.friction=0.0", "path.waypoints=[[0.0, 0.0], [0.025, 0.0]]"
+    )
+    c = r.columns
+    cruise = (c["phase"] == 2) & (c["s"] > 0.005) & (c["s"] < 0.02) & (c["feed"] == 1.0)
+    wrench = np.array([s.wrench[:3] for s in robot.samples[: len(c["t"])]])
+    assert np.abs(wrench[cruise] @ frame[:, 0]).max() < 0.01 * 10.0  # the tool's inertia only
 
 
 def test_a_lateral_fault_stops_the_path_and_retracts():
@@ -131,13 +143,14 @@ def test_compliant_run_on_a_robot_scenario_runs_the_arm_model(tmp_path):
     assert (tmp_path / "w" / "wipe.png").stat().st_size > 10_000
     for args, said in (
         (
-            ["--robot", "arm", "--host", "127.0.0.1"],
+            ["robot", "wipe-arm", "--robot", "arm", "--host", "127.0.0.1"],
             "--robot arm runs in process and takes no --host",
         ),
-        (["--robot", "ur"], "--robot ur needs --host"),
+        (["robot", "wipe-arm", "--robot", "ur"], "--robot ur needs --host"),
+        (["run", "wipe-arm", "--check-conditioning"], "--check-conditioning: wipe-arm is a robot"),
     ):
         refused = subprocess.run(
-            [*COMPLIANT, "robot", "wipe-arm", *args, "--out", str(tmp_path / "x")],
+            [*COMPLIANT, *args, "--out", str(tmp_path / "x")],
             capture_output=True,
             text=True,
         )

@@ -161,7 +161,12 @@ def run_command(
         _require_view()  # refused before the run, not after it
     loaded = load(scenario, overrides)
     if loaded.robot is not None:
-        _on_robot(loaded, "arm", "", out, False, None, mcap, view)
+        if check:
+            raise ScenarioError(
+                f"--check-conditioning: {loaded.name} is a robot scenario (the check is the "
+                f"simulated plants'); run it without"
+            )
+        _on_robot(loaded, "arm", "", out, False, None, mcap, view, plot=plot)
         return
     claim(out, "run", now=False)  # a bad --out is refused before the run
     durations = [case.duration for _, case in case_scenarios(loaded)]
@@ -377,9 +382,12 @@ def _on_robot(
     realtime: str | None,
     mcap: bool,
     view: str | None,
+    *,
+    plot: bool = True,
 ) -> None:
     """A robot scenario's task on ``kind`` (``compliant robot``; ``compliant run`` on the
-    arm model): its files written to ``out``, a figure of its path, the exit status."""
+    arm model): its files written to ``out``, a figure of its path (unless not ``plot``),
+    the exit status."""
     from .control import ControlStage
     from .report.outputs import claim, write_atomic, write_json
     from .robot.loop import run_robot
@@ -414,7 +422,7 @@ def _on_robot(
         summary["stable"] = summary["verdict"]["stable"]
     write_json(folder / "summary.json", summary)
     drawn = True
-    if loaded.path is not None:
+    if loaded.path is not None and plot:
         from .report.figures import plot_wipe
 
         title = f"{loaded.name} on {kind}: {loaded.description}"
