@@ -59,7 +59,7 @@ def namespace(*values: Any) -> Any:
 def select(condition: Any, a: Any, b: Any) -> Any:
     """``a`` where ``condition`` holds, else ``b``: Python's choice for a ``bool`` (one
     loop), ``where`` elementwise for arrays (a batch, traced or not)."""
-    if isinstance(condition, bool | np.bool_):
+    if condition is True or condition is False or isinstance(condition, np.bool_):
         return a if condition else b
     return namespace(condition, a, b).where(condition, a, b)
 

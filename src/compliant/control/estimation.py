@@ -203,7 +203,7 @@ def estimate(p: EstimatorParams, s: Any, F: Any, x: Any, v: Any) -> Any:
     s.rises = select(together, s.rises + 1, 0)
     s.x_last, s.F_last = x, F
     contact = (p.F_min < F) | (s.rises >= p.excitation_samples)
-    if math.isfinite(p.reset_ratio):
+    if not (isinstance(p.reset_ratio, float) and p.reset_ratio == math.inf):  # (arrays: per loop)
         _reset_on_contradiction(p, s, F, x - p.x_0, v, contact)
     informed = contact & (s.x_var > p.x_min * p.x_min) & moved
     if isinstance(informed, bool | np.bool_):
@@ -230,6 +230,8 @@ def _reset_on_contradiction(
     scale = select(abs(predicted) > p.F_min, abs(predicted), p.F_min)
     known = s.updates >= p.excitation_samples
     reset = contact & known & (abs(F - predicted) > p.reset_ratio * scale)
+    if reset is False or reset is np.False_:  # one loop, nothing to reset: the usual sample
+        return
     blank: dict[str, Any] = {
         "P_kk": p.P0,
         "P_kc": 0.0,
