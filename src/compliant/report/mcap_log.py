@@ -8,6 +8,8 @@ their units, so that a viewer plots them without configuration:
 - ``/motion``: the tool's position ``x`` and velocity ``v``, the reference ``x_r``, the
   command ``x_c`` and the perturbation ``x_f``; the surface's stiffness ``k_e``;
 - ``/law``: the compensator's signals (adapted gains by the paper's symbols);
+- ``/path``: a robot's path: the length done ``s``, the distance ``d_lat`` from it, the
+  feed-rate override, the normal force ``F_n``;
 - ``/arm``: the arm's tangent track, height, orientation error and joint torques;
 - ``/proximity``: the proximity columns (distance, clearance, virtual force);
 - ``/faults``: one message per supervisor fault, at its time.
@@ -41,6 +43,12 @@ TOPICS: dict[str, dict[str, str]] = {
         "k_e": "{F}/{L}",
     },
     "/robot": {"phase": "0 tare, 1 approach, 2 force, 3 retract", "period": "s"},
+    "/path": {  # a robot's path (before /arm, whose s is the arm's tangent track)
+        "s": "{L} (path length done)",
+        "d_lat": "{L}",
+        "feed": "1 (the override, a fraction of the path's speed)",
+        "F_n": "{F}",
+    },
     "/arm": {
         "s": "{L}",
         "s_r": "{L}",
@@ -74,8 +82,15 @@ def topics_of(result: Result) -> dict[str, dict[str, str]]:
     L, F = unit_names(str(result.meta.get("units", "")))
     placed: set[str] = {"t"}
     out: dict[str, dict[str, str]] = {}
+    path = "d_lat" in result.columns  # a robot's path: its s is the path's, not the arm's
     for topic, fields in TOPICS.items():
-        present = {n: u.format(L=L, F=F) for n, u in fields.items() if n in result.columns}
+        if topic == "/path" and not path:
+            continue
+        present = {
+            n: u.format(L=L, F=F)
+            for n, u in fields.items()
+            if n in result.columns and n not in placed
+        }
         if present:
             out[topic] = present
             placed |= set(present)
