@@ -3,11 +3,13 @@ a wipe across strips 10 times stiffer each, against friction, on a tilted plane;
 must show (issue 25), the frame and signs under tilts, the friction the wrist sensor
 reads, and the path stopped by a lateral fault and by a force stop."""
 
+import json
 import subprocess
 import sys
 
 import numpy as np
 import pytest
+from mcap.reader import make_reader
 
 from compliant.control import ControlStage
 from compliant.robot.arm_robot import ArmRobot
@@ -132,6 +134,7 @@ def test_compliant_run_on_a_robot_scenario_runs_the_arm_model(tmp_path):
             "wipe-arm",
             "--out",
             str(tmp_path / "w"),
+            "--mcap",
             "--set",
             "path.waypoints=[[0.0, 0.0], [0.02, 0.0]]",
         ],
@@ -141,6 +144,14 @@ def test_compliant_run_on_a_robot_scenario_runs_the_arm_model(tmp_path):
     assert done.returncode == 0, done.stdout + done.stderr
     assert "path: 100% done" in done.stdout
     assert (tmp_path / "w" / "wipe.png").stat().st_size > 10_000
+    with (tmp_path / "w" / "run.mcap").open("rb") as f:
+        reader = make_reader(f)
+        channels = {c.topic: c for c in reader.get_summary().channels.values()}
+        last = {}
+        for _, _, message in reader.iter_messages(topics=["/path"]):
+            last = json.loads(message.data)
+    assert "/path" in channels and "/arm" not in channels  # the path's s, not the arm's
+    assert last["s"] == pytest.approx(0.02) and set(last) == {"t", "s", "d_lat", "feed", "F_n"}
     for args, said in (
         (
             ["robot", "wipe-arm", "--robot", "arm", "--host", "127.0.0.1"],
