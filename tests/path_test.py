@@ -82,6 +82,16 @@ def test_the_task_frame_is_turned_by_the_tilt():
         frame = RobotParams(normal="-z", tilt=tilt).frame
         np.testing.assert_allclose(frame.T @ frame, np.eye(3), atol=1e-12)
         assert np.linalg.det(frame) == pytest.approx(1.0)
+
+    def turn(axis, degrees):  # a right-handed turn about a base axis, written out
+        c, s = math.cos(math.radians(degrees)), math.sin(math.radians(degrees))
+        i, j = [(1, 2), (2, 0), (0, 1)][axis]
+        m = np.eye(3)
+        m[i, i], m[i, j], m[j, i], m[j, j] = c, -s, s, c
+        return m
+
+    tilted = RobotParams(normal="-z", tilt=(-30.0, 10.0, 90.0)).frame
+    np.testing.assert_allclose(tilted, turn(2, 90) @ turn(1, 10) @ turn(0, -30) @ down, atol=1e-12)
     n = RobotParams(normal="-z", tilt=(20.0, 0.0, 0.0)).direction
     np.testing.assert_allclose(n, [0.0, math.sin(math.radians(20)), -math.cos(math.radians(20))])
     n = RobotParams(normal="+x", tilt=(0.0, 0.0, 90.0)).direction

@@ -113,13 +113,26 @@ def test_a_lateral_fault_stops_the_path_and_retracts():
     assert abs(r.columns["F"][-1]) < 0.5  # off the surface: the wrist sensor's free reading
 
 
+def test_a_fault_before_the_path_ends_the_task_at_once():
+    """A force stop during the press, before the path starts: the task ends there and
+    retracts (it waited for the whole duration, holding the setpoint, before)."""
+    _, _, r = wipe("wipe-arm", "supervisor.F_stop=9.0")
+    c, m = r.columns, r.meta
+    assert [f["kind"] for f in m["faults"]] == ["force"] and m["ending"] == "fault"
+    assert m["path_done"] == 0.0 and m["dwell_from"] is not None
+    retract = c["t"][np.argmax(c["phase"] == 3)]
+    assert retract - m["faults"][0]["t"] < 0.1  # s: the retraction begins at once
+    assert abs(c["F"][-1]) < 0.5 and c["phase"][-1] == 3
+
+
 def test_a_force_stop_on_the_path_halts_it_and_retracts():
     """A force stop at 12 N: the first stiffer strip trips it, the supervisor retracts
     along the normal, the path brakes to rest where it is and the run ends off the
     surface."""
     _, _, r = wipe("wipe-arm", "supervisor.F_stop=12.0")
     c, m = r.columns, r.meta
-    assert [f["kind"] for f in m["faults"]] == ["force"]
+    assert [f["kind"] for f in m["faults"]] == ["force"] and m["ending"] == "fault"
+    assert m["F_n_peak"] == pytest.approx(np.max(c["F"][c["phase"] >= 2]))  # retract's too
     stopped = c["t"] >= m["faults"][0]["t"]
     assert 0.2 < m["path_done"] < 0.5  # on the transition to 20,000 N/m
     assert np.ptp(c["s"][stopped]) < 0.02**2 / (2 * 0.1) + 0.02 * (0.1 / 2.0) + 1e-9

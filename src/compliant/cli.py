@@ -416,6 +416,8 @@ def _on_robot(
     write_atomic(folder / "timeseries.csv", result.to_csv)
     summary: dict[str, Any] = result.summary() | {"dry_run": dry_run, "host": host}
     force = result.columns["phase"] == 2
+    if result.meta.get("dwell_from") is not None:  # a path: its dwell, not its transitions
+        force &= result.columns["t"] >= result.meta["dwell_from"]
     if force.sum() > 1:  # the verdict judges the force phase, not the approach or retract
         pressed = Result({k: v[force] for k, v in result.columns.items()}, result.meta)
         summary["verdict"] = pressed.summary()["verdict"]
@@ -424,12 +426,12 @@ def _on_robot(
     drawn = True
     if loaded.path is not None and plot:
         from .report.figures import plot_wipe
+        from .robot.path import Path as Walked
 
         title = f"{loaded.name} on {kind}: {loaded.description}"
-        strips = loaded.surface.strips
-        drawn = _drawn(
-            folder / "wipe.png", functools.partial(plot_wipe, result, strips, title=title)
-        )
+        walked = Walked(loaded.path.waypoints)
+        draw = functools.partial(plot_wipe, result, loaded.surface, walked, title=title)
+        drawn = _drawn(folder / "wipe.png", draw)
     if mcap:
         from .report.mcap_log import write_mcap
 
@@ -449,6 +451,7 @@ def _on_robot(
             f"path: {m['path_done']:.0%} done, force within 10% over {m['force_in_band']:.0%} "
             f"of it, peak {m['F_n_peak']:.3g} N, at most {m['d_lat_max'] * 1e3:.3g} mm off"
         )
+    click.echo(f"verdict: {_verdict_line(summary['verdict'])}")
     if not summary["verdict"]["ok"] or result.meta["ending"] != "completed" or not drawn:
         sys.exit(1)  # the one rule of every command: the task not done as asked
 

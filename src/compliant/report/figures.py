@@ -436,24 +436,32 @@ def plot_compare(runs: dict[str, Result], path: str | Path, *, title: str) -> Pa
     return _save(fig, path)
 
 
-def plot_wipe(
-    result: Result, strips: Sequence[tuple[float, float, float]], path: str | Path, *, title: str
-) -> Path:
+def plot_wipe(result: Result, surface: Any, path: Any, out: str | Path, *, title: str) -> Path:
     """A robot's wipe (a scenario with a ``[path]``), against the path length done (mm):
-    the normal force and its setpoint with the 10% band, the surface's strips shaded; the
-    speed along the path and the feed-rate override; the distance from the path."""
+    the normal force and its setpoint with the 10% band; the speed along the path and the
+    feed-rate override; the distance from the path. Shaded: the material under the tool
+    (``surface``'s strips, along the task frame's x, at the point of ``path`` reached)."""
     c = result.columns
     moving = (c["phase"] == 2) & (c["s"] > 0.0)
     s = c["s"][moving] * 1e3
     dt = float(result.meta.get("dt", c["t"][1] - c["t"][0]))
     speed = np.gradient(c["s"], dt)[moving] * 1e3
     fig, (ax_f, ax_v, ax_d) = plt.subplots(3, 1, figsize=(7.6, 6.8), sharex=True)
+    ax_f.set_title(wrap(title), fontsize=10)
+    if not moving.any():
+        ax_f.text(
+            0.5,
+            0.5,
+            "the tool never moved along the path (see the faults)",
+            ha="center",
+            va="center",
+            transform=ax_f.transAxes,
+        )
     target = c["F_target"][moving]
     ax_f.fill_between(s, 0.9 * target, 1.1 * target, color="tab:orange", alpha=0.15, lw=0)
     ax_f.plot(s, target, "--", color="tab:orange", label="setpoint, 10% band")
     ax_f.plot(s, c["F"][moving], color="tab:blue", label="normal force $F_n$")
     ax_f.set_ylabel("normal force (N)")
-    ax_f.set_title(wrap(title), fontsize=10)
     ax_v.plot(s, speed, color="tab:green", label="speed along the path")
     ax_v.set_ylabel("speed (mm/s)")
     feed = ax_v.twinx()
@@ -463,14 +471,24 @@ def plot_wipe(
     ax_d.plot(s, c["d_lat"][moving] * 1e3, color="tab:red")
     ax_d.set_ylabel("distance from the path (mm)")
     ax_d.set_xlabel("path length done (mm)")
-    shades = plt.cm.Greys(np.linspace(0.15, 0.45, max(len(strips), 1)))
+    along = np.array([path.point(v)[0] for v in c["s"][moving]])  # task x under the tool
+    material = np.full(along.shape, -1)
+    for i, (s_min, s_max, _) in reversed(list(enumerate(surface.strips))):
+        material[(along >= s_min) & (along < s_max)] = i  # the first strip that holds wins
+    shades = plt.cm.Greys(np.linspace(0.15, 0.45, max(len(surface.strips), 1)))
+    edges = np.flatnonzero(np.diff(material)) + 1
+    for lo, hi in zip([0, *edges], [*edges, len(s)], strict=True):
+        if len(s) == 0 or material[lo] < 0:
+            continue
+        k = surface.strips[material[lo]][2]
+        for ax in (ax_f, ax_v, ax_d):
+            ax.axvspan(s[lo], s[hi - 1], color=shades[material[lo]], alpha=0.3, lw=0)
+        ax_f.text(
+            s[lo], 1.0, f" {k:,.0f} N/m", va="top", fontsize=7, transform=ax_f.get_xaxis_transform()
+        )
     for ax in (ax_f, ax_v, ax_d):
-        for (s_min, s_max, _), shade in zip(strips, shades, strict=False):
-            ax.axvspan(s_min * 1e3, min(s_max * 1e3, s.max(initial=0.0)), color=shade, alpha=0.3)
         ax.grid(True, alpha=0.3)
-    for (s_min, _, k), _shade in zip(strips, shades, strict=False):
-        ax_f.text(s_min * 1e3, ax_f.get_ylim()[1], f" {k:,.0f} N/m", va="top", fontsize=7)
     handles = [*ax_v.get_legend_handles_labels()[0], *feed.get_legend_handles_labels()[0]]
     ax_v.legend(handles=handles, loc="lower right", fontsize=8, frameon=False)
     ax_f.legend(loc="lower right", fontsize=8, frameon=False)
-    return _save(fig, path)
+    return _save(fig, out)

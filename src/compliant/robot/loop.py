@@ -180,8 +180,9 @@ def run_robot(
                         faults.append(_fault(t, "lateral", lateral))
                         ending = "fault"
                     end = end or walk.finished(t) or bool(lateral)
-                if end:
-                    phase, phase_t, retract_from = 3, t, x_cmd
+                if end:  # back off from where the tool is, not from a command ahead of it
+                    phase, phase_t, retract_from = 3, t, min(x_cmd, x)
+                    x_cmd = retract_from
             else:  # retract
                 x_cmd -= task.retract_speed * dt
                 if x_cmd <= retract_from - task.retract:
@@ -206,6 +207,8 @@ def run_robot(
     result.meta["units"] = scenario.units
     if walk is not None:
         result.meta.update(walk.figures(result.columns, scenario.setpoint))
+        if stage.faults and ending == "completed":
+            ending = result.meta["ending"] = "fault"  # the path was stopped: not done
     return result
 
 
@@ -226,17 +229,17 @@ class _Walk:
     def advance(self, error: float, F_r: float, rising: bool, faulted: bool) -> str:
         """One period of the path; a lateral fault's message, or ''."""
         p = self.p
+        if faulted:  # a fault (before the motion or along it): the path brakes to rest, ends
+            self.feed = 0.0
+            self.motion.halt()
+            return ""
         if not self.moving:
             inside = not rising and abs(error) <= p.settle_band * abs(F_r) and F_r > 0
             self.settled = self.settled + self.dt if inside else 0.0
-            self.moving = self.settled + 0.5 * self.dt >= p.settle_time and not faulted
+            self.moving = self.settled + 0.5 * self.dt >= p.settle_time
             return ""
-        if faulted:
-            self.feed = 0.0
-            self.motion.halt()
-        else:
-            self.feed = feed(error, F_r, p)
-            self.motion.step(p.speed * self.feed)
+        self.feed = feed(error, F_r, p)
+        self.motion.step(p.speed * self.feed)
         if self.d_lat > p.max_lateral:
             self.motion.halt()
             limit = p.max_lateral * 1e3
@@ -262,9 +265,11 @@ class _Walk:
 
     def figures(self, c: dict[str, np.ndarray], sp: Any) -> dict[str, Any]:
         """``path_done`` (fraction), ``force_in_band`` (the fraction of the path's length
-        done with ``|F_n - F_target|`` within 10% of the setpoint), ``F_n_peak`` (N) and
-        ``d_lat_max`` (m), over the force phase."""
+        done with ``|F_n - F_target|`` within 10% of the setpoint), ``F_n_peak`` (N, from
+        the force phase on), ``d_lat_max`` (m) and ``dwell_from`` (s: when the path's end
+        was reached, None if never)."""
         force = c["phase"] == 2
+        pressed = c["phase"] >= 2  # the peak: the retraction's first samples too
         ds = np.diff(c["s"], prepend=0.0)
         band = 0.1 * (0.0 if sp is None else abs(sp.F_r))
         inside = np.abs(c["F"] - c["F_target"]) <= band
@@ -272,7 +277,8 @@ class _Walk:
             "path_length_m": self.path.length,
             "path_done": round(float(c["s"][-1] / self.path.length), 9) if len(ds) else 0.0,
             "force_in_band": float(np.sum(ds[inside & force]) / self.path.length),
-            "F_n_peak": float(np.max(c["F"][force], initial=0.0)),
+            "F_n_peak": float(np.max(c["F"][pressed], initial=0.0)),
+            "dwell_from": self.done_at,
             "d_lat_max": float(np.max(c["d_lat"], initial=0.0)),
         }
 
