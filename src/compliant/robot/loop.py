@@ -180,9 +180,8 @@ def run_robot(
                         faults.append(_fault(t, "lateral", lateral))
                         ending = "fault"
                     end = end or walk.finished(t) or bool(lateral)
-                if end:  # back off from where the tool is, not from a command ahead of it
-                    phase, phase_t, retract_from = 3, t, min(x_cmd, x)
-                    x_cmd = retract_from
+                if end:
+                    phase, phase_t, retract_from = 3, t, x_cmd
             else:  # retract
                 x_cmd -= task.retract_speed * dt
                 if x_cmd <= retract_from - task.retract:
