@@ -91,21 +91,22 @@ class PathParams:
 
 
 class Path:
-    """A polyline in the tangent plane: its ``length`` (m), the point at a length done
-    (:meth:`point`) and a point's distance from it (:meth:`lateral`)."""
+    """A polyline in the tangent plane: its ``length`` (m), the length done at each
+    waypoint (``reached``), the point at a length done (:meth:`point`) and a point's
+    distance from it (:meth:`lateral`)."""
 
     def __init__(self, waypoints: tuple[tuple[float, float], ...]) -> None:
         self.points = np.array(waypoints, dtype=float)
         self._segments = np.diff(self.points, axis=0)
         self._lengths = np.linalg.norm(self._segments, axis=1)
-        self._starts = np.concatenate([[0.0], np.cumsum(self._lengths)])
-        self.length = float(self._starts[-1])
+        self.reached = np.concatenate([[0.0], np.cumsum(self._lengths)])  # at each waypoint
+        self.length = float(self.reached[-1])
 
     def point(self, s: float) -> np.ndarray:
         """The point (m, task x and y) at path length ``s`` (clipped to the path)."""
         s = min(max(s, 0.0), self.length)
-        i = min(int(np.searchsorted(self._starts, s, side="right")) - 1, len(self._lengths) - 1)
-        return self.points[i] + (s - self._starts[i]) / self._lengths[i] * self._segments[i]
+        i = min(int(np.searchsorted(self.reached, s, side="right")) - 1, len(self._lengths) - 1)
+        return self.points[i] + (s - self.reached[i]) / self._lengths[i] * self._segments[i]
 
     def lateral(self, p: np.ndarray) -> float:
         """The distance (m) of ``p`` (task x and y) from the polyline."""
@@ -130,7 +131,7 @@ class Motion:
         from ruckig import InputParameter, OutputParameter, Ruckig
 
         self.p = p
-        self._ends = [float(e) for e in path._starts[1:]]  # each waypoint's length done
+        self._ends = [float(e) for e in path.reached[1:]]  # the waypoints ahead
         self._otg = Ruckig(1, dt)
         self._in, self._out = InputParameter(1), OutputParameter(1)
         i = self._in
