@@ -310,6 +310,8 @@ def _stream(folder: Path, name: str, *, live: bool) -> Any:
 
 def _verdict_line(v: dict[str, Any]) -> str:
     """One line for a run's verdict (the criteria are in summary.json)."""
+    if v.get("pressed") is False:
+        return "NOT PRESSED: the task ended before its force phase (the fault above)"
     if not v["sane"]:
         return "NONSENSICAL: " + "; ".join(p for p in v["problems"] if "nonsensical" in p)
     if v["problems"] and v["problems"][0].startswith("diverged: "):
@@ -327,7 +329,7 @@ def _verdict_line(v: dict[str, Any]) -> str:
 
 
 @cli.command("robot")
-@click.argument("scenario")
+@click.argument("words", nargs=-1, required=True, metavar="[identify-load] SCENARIO")
 @click.option(
     "--robot",
     "kind",
@@ -350,7 +352,7 @@ def _verdict_line(v: dict[str, Any]) -> str:
 @_logs("Stream the run to a Rerun viewer while it runs (live), or to run.rrd (save).")
 @_user_errors
 def robot_command(
-    scenario: str,
+    words: tuple[str, ...],
     kind: str,
     host: str | None,
     out: Path,
@@ -360,8 +362,13 @@ def robot_command(
     mcap: bool,
     view: str | None,
 ) -> None:
-    """Run SCENARIO's force task on a robot; write its files to --out."""
-    loaded = load(scenario, overrides)
+    """Run SCENARIO's force task on a robot; write its files to --out. With identify-load:
+    turn the tool through static poses in free space, identify its load and the sensor's
+    bias, and write --out/load.json (for the scenario's robot.payload)."""
+    identify = words[0] == "identify-load"
+    if len(words) != 1 + identify:
+        raise click.UsageError("give SCENARIO, or identify-load SCENARIO")
+    loaded = load(words[-1], overrides)
     if loaded.robot is None:
         raise ScenarioError(f"{loaded.name}: not a robot scenario (it has no [robot])")
     if (host is None) != (kind == "arm"):
@@ -370,7 +377,49 @@ def robot_command(
             if kind == "arm"
             else f"--robot {kind} needs --host (the simulator: 127.0.0.1)"
         )
+    if identify:
+        if dry_run or mcap or view:
+            raise ValueError("identify-load: moves the tool; it takes no --dry-run, --mcap, --view")
+        _identify_load(loaded, kind, host or "", out, realtime)
+        return
     _on_robot(loaded, kind, host or "", out, dry_run, realtime, mcap, view)
+
+
+def _identify_load(loaded: Any, kind: str, host: str, out: Path, realtime: str | None) -> None:
+    """``compliant robot identify-load``: the load identified on ``kind``, written to
+    ``out/load.json``; exit 1 if the check's force exceeds the contact force."""
+    import numpy as np
+
+    from .report.outputs import claim
+    from .robot.payload import LoadMotion, identify_load
+
+    claim(out, "load", now=False)
+    if realtime is None:
+        realtime = "ignore" if host in ("127.0.0.1", "localhost") else "enforce"
+    robot = _robot(kind, host, realtime, False, loaded)
+    motion = LoadMotion()
+    found = identify_load(robot, motion, np.array(loaded.robot.gravity))
+    p, fig = found.payload, found.figures
+    folder = claim(out, "load")
+    p.save(folder / "load.json", fit=fig, check_force_max_N=found.check_force_max)
+    com = ", ".join(f"{1e3 * v:.1f}" for v in p.com)
+    bias_f = ", ".join(f"{v:.3g}" for v in p.bias[:3])
+    bias_t = ", ".join(f"{v:.3g}" for v in p.bias[3:])
+    click.echo(
+        f"load: {p.mass:.3f} kg at ({com}) mm from the tool centre point (tool frame), "
+        f"from {len(found.readings)} poses; bias ({bias_f}) N, ({bias_t}) N m; "
+        f"fit rms {fig['rms_force_N']:.2g} N, {fig['rms_moment_Nm']:.2g} N m"
+    )
+    limit = loaded.robot.contact_force
+    click.echo(
+        f"check: turned {motion.check:g} degrees and back, the load removed: force at most "
+        f"{found.check_force_max:.3g} N (contact_force {limit:g} N)"
+    )
+    click.echo(
+        f'wrote {folder}/load.json: name it in the scenario, robot.payload = "{folder}/load.json"'
+    )
+    if not found.check_force_max <= limit:
+        sys.exit(1)  # the load removed still reads as a contact
 
 
 def _on_robot(
@@ -422,6 +471,9 @@ def _on_robot(
         pressed = Result({k: v[force] for k, v in result.columns.items()}, result.meta)
         summary["verdict"] = pressed.summary()["verdict"]
         summary["stable"] = summary["verdict"]["stable"]
+    else:  # the task ended before its force phase: nothing to judge
+        summary["verdict"] = {"ok": False, "pressed": False, "stable": None}
+        summary["stable"] = None
     write_json(folder / "summary.json", summary)
     drawn = True
     if loaded.path is not None and plot:

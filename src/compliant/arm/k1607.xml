@@ -10,7 +10,8 @@
   motor newton-metres), rotor inertia reflected through the gear (armature), dry joint
   friction (frictionloss: the stiction of the paper's simulation) and viscous damping, and
   a first-order lag of 1 ms on each motor torque (the transmission's bandwidth).
-  The F/T sensor sits at the wrist flange (site "ft"); the tool tip is site "tip".
+  The F/T sensor sits at the wrist flange (site "ft"); the tool tip is site "tip", where
+  a body "payload" (massless here) may be given a load.
 -->
 <mujoco model="k1607">
   <compiler angle="radian" autolimits="true"/>
@@ -63,6 +64,9 @@
                       <site name="ft" pos="0 0 0" size="0.02"/>
                       <geom type="cylinder" size="0.025 0.07" pos="0 0 0.07" mass="0.5" rgba="0.9 0.6 0.1 1"/>
                       <site name="tip" pos="0 0 0.15" size="0.015" rgba="1 0 0 1"/>
+                      <!-- a load beyond the tool, massless unless a robot simulator gives it one
+                           (Arm.carry): the F/T sensor reads its weight -->
+                      <body name="payload" pos="0 0 0.15"/>
                     </body>
                   </body>
                 </body>

@@ -26,10 +26,14 @@ class Arm:
     surface), ``x`` the tangent direction, ``z`` up.
     """
 
-    def __init__(self, params: ArmParams, control_dt: float) -> None:
+    def __init__(
+        self, params: ArmParams, control_dt: float, gravity: np.ndarray | None = None
+    ) -> None:
         xml = resources.files("compliant.arm").joinpath("k1607.xml").read_text()
         self.model = m = mujoco.MjModel.from_xml_string(xml)
         m.opt.timestep = params.physics_dt
+        if gravity is not None:  # m/s^2, world frame (the model's: -z)
+            m.opt.gravity[:] = gravity
         ratio = control_dt / params.physics_dt
         if abs(ratio - round(ratio)) > 1e-9 or round(ratio) < 1:
             raise ValueError(
@@ -41,10 +45,11 @@ class Arm:
         self.tip = m.site("tip").id
         self.ft = m.site("ft").id
         self.tool = m.body("tool").id
+        self.payload = m.body("payload").id
         self.surface_body = m.body("surface").mocapid[0]
         self.gear = m.actuator_gear[:, 0].copy()
         self.torque_limit = self.gear * m.actuator_ctrlrange[:, 1]
-        self.tool_weight = np.array([0.0, 0.0, m.body_mass[self.tool] * -m.opt.gravity[2]])
+        self.tool_weight = -m.body_mass[self.tool] * m.opt.gravity  # N: what holds the tool
         self.kp, self.kd = params.omega**2, 2.0 * params.zeta * params.omega
         self.ik = InverseKinematics(m, "tip", damping=params.ik_damping, null_gain=params.null_gain)
         self.posture = np.array(params.posture)
@@ -55,20 +60,30 @@ class Arm:
         self._jacp = np.zeros((3, m.nv))
 
     def solve(
-        self, position_in: np.ndarray, q_guess: np.ndarray, iterations: int = 1
+        self,
+        position_in: np.ndarray,
+        q_guess: np.ndarray,
+        iterations: int = 1,
+        rotation: np.ndarray | None = None,
     ) -> np.ndarray:
-        """Joint angles for a tip position in inches (orientation held: tool along +y)."""
-        return self.ik.solve(
-            q_guess, np.asarray(position_in) * IN, self.rotation, self.posture, iterations
-        )
+        """Joint angles for a tip position in inches and the tool's ``rotation`` (world
+        frame; default: held along +y)."""
+        R = self.rotation if rotation is None else rotation
+        return self.ik.solve(q_guess, np.asarray(position_in) * IN, R, self.posture, iterations)
 
-    def reference(self, position_in: np.ndarray, q_d: np.ndarray, dt: float) -> np.ndarray:
+    def reference(
+        self,
+        position_in: np.ndarray,
+        q_d: np.ndarray,
+        dt: float,
+        rotation: np.ndarray | None = None,
+    ) -> np.ndarray:
         """The next joint reference toward the IK solution, no joint faster than ``joint_speed``.
 
         A longer step is scaled down as a whole, so that the joints stay coordinated and the
         tool keeps to its Cartesian path.
         """
-        delta = self.solve(position_in, q_d) - q_d
+        delta = self.solve(position_in, q_d, rotation=rotation) - q_d
         largest = float(np.max(np.abs(delta)))
         limit = self.params.joint_speed * dt
         return q_d + (delta if largest <= limit else delta * (limit / largest))
@@ -123,6 +138,31 @@ class Arm:
         d = self.data
         R = d.site_xmat[self.ft].reshape(3, 3)
         return -(R @ d.sensordata[:3] - self.tool_weight) / LBF
+
+    def carry(self, mass: float, com: np.ndarray) -> None:
+        """Give the tool a load of ``mass`` (kg) centred at ``com`` (m, the tip's frame),
+        which the tool's weight (:attr:`tool_weight`) does not include: the F/T sensor reads
+        it, as a tool the controller was not told of. Before :meth:`start` (this resets
+        the state)."""
+        m = self.model
+        m.body_mass[self.payload] = mass
+        m.body_ipos[self.payload] = com
+        m.body_inertia[self.payload] = 1e-4 * mass  # kg m^2: a small body
+        mujoco.mj_setConst(m, self.data)
+
+    def external_wrench(self) -> np.ndarray:
+        """External wrench on the tool (N, N m, world frame; moments about the tip) from the
+        wrist F/T sensor, the tool's weight removed (its load's, :meth:`carry`, not).
+
+        The sensor reads the wrist's wrench on the tool in its frame, moments about itself;
+        the external one balances it and the tool's weight (at rest)."""
+        d = self.data
+        R = d.site_xmat[self.ft].reshape(3, 3)
+        at = d.site_xpos[self.ft]
+        f = -(R @ d.sensordata[:3] - self.tool_weight)
+        held = np.cross(d.xipos[self.tool] - at, -self.tool_weight)  # the tool's weight
+        moment = -(R @ d.sensordata[3:6] + held)
+        return np.concatenate([f, moment + np.cross(at - d.site_xpos[self.tip], f)])
 
     def servo(self, q_d: np.ndarray, qd_d: np.ndarray) -> None:
         """Computed-torque joint servo with gravity, bias and viscous-friction compensation.

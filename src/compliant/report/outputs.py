@@ -24,7 +24,11 @@ RUN_OUTPUTS = (
 )
 #: A folder holds one kind of output: a run's is known by its time series, a
 #: campaign's by its results or chunks.
-_MARKS = {"run": ("timeseries.csv",), "campaign": ("results.parquet", "chunks")}
+_MARKS = {
+    "run": ("timeseries.csv",),
+    "campaign": ("results.parquet", "chunks"),
+    "load": ("load.json",),
+}
 
 
 def prepare_out(out: str | Path, option: str = "--out", *, create: bool = True) -> Path:
@@ -41,7 +45,7 @@ def prepare_out(out: str | Path, option: str = "--out", *, create: bool = True) 
 
 
 def claim(out: Path, kind: str, *, now: bool = True) -> Path:
-    """``out`` for a new ``kind`` of output ("run" or "campaign"): a folder that holds
+    """``out`` for a new ``kind`` of output ("run", "campaign" or "load"): a folder that holds
     another kind's is refused (nothing of it is touched). ``now`` (once the output is
     computed): the folder is made if missing, and an earlier run's files that the new one
     may not rewrite (a figure, a run.mcap) are removed, so that it never mixes two runs;

@@ -17,7 +17,11 @@ with four changes, each made by subclassing or wrapping, none by editing it:
   after more than 0.5 s without one starts a new press), so that "the stiffness drops
   4x at 2.5 s" means 2.5 s into the press;
 - **the wrench**: ``O_F_ext_hat_K`` (zero as shipped) reports the surface's force, as the
-  force the tool applies (libfranka's convention, the counter-force of the contact);
+  force the tool applies (libfranka's convention, the counter-force of the contact), and
+  the weight of a ``[tool]`` load (the scenario's): a body of its mass at the tool centre
+  point's frame, added to the hand before the model is compiled, whose wrench on the
+  hand MuJoCo's force and torque sensors read (moments about the tool centre point), a
+  load the controller was not told of (franky-sim's gravity compensation omits it);
 - **the pose**: franky-sim 1.0.4 reports the commanded pose as ``O_T_EE`` (its forward
   kinematics returns a reference that the next call overwrites); it is copied here, so
   ``O_T_EE`` is the measured pose;
@@ -125,8 +129,36 @@ class Surface:
         d.xfrc_applied[h, 3:] = _cross(tcp - d.xipos[h], self.force)  # about the COM
 
 
-def _robot_class(base: type, surface: Surface) -> type:
-    """franky-sim's robot, reporting the measured pose and the surface's wrench."""
+class Load:
+    """A ``[tool]`` load on the hand (module docstring): its body and sensors, added to
+    franky-sim's scene before it is compiled, and the wrench they read."""
+
+    def __init__(self, sim: Any, tool: Any) -> None:
+        import xml.etree.ElementTree as ET
+
+        hand = next(b for b in sim.worldbody.iter("body") if b.get("name") == "robot0_hand")
+        body = ET.SubElement(hand, "body", name="robot0_load", pos=f"0 0 {TCP_OFFSET}")
+        inertia = " ".join([f"{1e-4 * tool.mass}"] * 3)
+        com = " ".join(map(str, tool.com))
+        ET.SubElement(body, "inertial", pos=com, mass=str(tool.mass), diaginertia=inertia)
+        ET.SubElement(body, "site", name="robot0_load_ft")
+        sensors = ET.SubElement(sim.scene, "sensor")
+        ET.SubElement(sensors, "force", name="robot0_load_force", site="robot0_load_ft")
+        ET.SubElement(sensors, "torque", name="robot0_load_torque", site="robot0_load_ft")
+        self.sim = sim
+
+    def wrench(self) -> np.ndarray:
+        """The wrench the load applies through the tool (base frame, N and N m about the tool
+        centre point): the hand's on the load, as MuJoCo's sensors read it."""
+        m, d = self.sim.model, self.sim.data
+        R = d.site("robot0_load_ft").xmat.reshape(3, 3)
+        f, tau = d.sensor("robot0_load_force").data, d.sensor("robot0_load_torque").data
+        return np.concatenate([R @ f, R @ tau]) if m is not None else np.zeros(6)
+
+
+def _robot_class(base: type, surface: Surface, load: Load | None) -> type:
+    """franky-sim's robot, reporting the measured pose and the surface's wrench (and the
+    load's, if any)."""
 
     class Robot(base):
         def kinematics(self, q: Any) -> Any:
@@ -135,11 +167,13 @@ def _robot_class(base: type, surface: Surface) -> type:
         @property
         def state(self) -> Any:
             s = super().state
-            applied = -surface.force  # the force the tool applies on the surface
-            wrench = (*applied.tolist(), 0.0, 0.0, 0.0)  # at the tool centre point
+            applied = np.zeros(6)  # the wrench the tool applies, at the tool centre point
+            applied[:3] = -surface.force  # on the surface
+            if load is not None:
+                applied += load.wrench()
             R = self.kinematics(np.array(self._get_state().q)).rotation
-            local = (*(R.T @ applied).tolist(), 0.0, 0.0, 0.0)
-            return s.replace(O_F_ext_hat_K=wrench, K_F_ext_hat_K=local)
+            local = np.concatenate([R.T @ applied[:3], R.T @ applied[3:]])
+            return s.replace(O_F_ext_hat_K=tuple(applied.tolist()), K_F_ext_hat_K=tuple(local))
 
     return Robot
 
@@ -185,7 +219,9 @@ def serve(
     surface = Surface(scenario)
     with MujocoSimulator() as sim:
         robot = sim.add_robot()
-        robot.__class__ = _robot_class(type(robot), surface)
+        tool = scenario.tool
+        load = Load(sim, tool) if tool is not None and tool.mass > 0.0 else None
+        robot.__class__ = _robot_class(type(robot), surface, load)
         sim.register_pre_step_callback(surface)
         frozen: dict[str, Any] = {}
         if math.isfinite(freeze_wrench_after):

@@ -5,7 +5,10 @@ tool pose, the measured wrench) and takes a Cartesian pose command. :func:`run_r
 drives it through the phases of a force task along the scenario's normal
 (:class:`compliant.robot.params.RobotParams`):
 
-1. **tare**: at rest, the force along the normal is averaged into a bias;
+1. **tare**: at rest, the force is averaged into the sensor's bias, in the tool's frame
+   (so that it turns with the tool), a load named by ``robot.payload`` removed first
+   (:mod:`compliant.robot.payload`: its weight is removed from every sample at the
+   tool's orientation then); a bias beyond ``tare_max`` is a fault (under load);
 2. **approach**: the reference moves along the normal at a bounded speed until the
    tared force exceeds the contact force; the pose reached is the contact point;
 3. **force**: for the scenario's duration, :class:`compliant.control.ControlStage` (the
@@ -43,6 +46,7 @@ from ..sim.loop import run_info
 from ..sim.result import Result
 from ..sim.schedule import setpoint_at
 from .path import Motion, Path, PathParams, feed
+from .payload import Payload
 
 __all__ = ["Robot", "RobotError", "Sample", "run_robot"]
 
@@ -102,6 +106,7 @@ def run_robot(
         raise ValueError("a robot runs supervised: the scenario's [supervisor] is mandatory")
     if not math.isclose(robot.period, stage.dt, rel_tol=1e-9):
         raise ValueError(f"dt = {stage.dt} s: the robot's control period is {robot.period} s")
+    payload = Payload.load(task.payload) if task.payload else None
     frame = task.frame
     d, tangents = frame[:, 2], frame[:, :2]
     walk = None if scenario.path is None else _Walk(scenario.path, stage.dt)
@@ -114,7 +119,8 @@ def run_robot(
     first = robot.start()
     origin = first.pose.copy()
     p0 = float(d @ origin[:3, 3])  # the start, along the normal
-    bias, contact, x_cmd, retract_from = 0.0, math.nan, 0.0, 0.0  # x_cmd: from the start
+    bias = np.zeros(3)  # the sensor's force bias, tool frame (N)
+    contact, x_cmd, retract_from = math.nan, 0.0, 0.0  # x_cmd: from the start
     phase, phase_t, tared = 0, 0.0, 0
     last_wrench, same = first.wrench, 0
     sample, t0, previous_t = first, first.t, first.t
@@ -138,19 +144,27 @@ def run_robot(
                 faults.append(_fault(t, "late", f"{gap * 1e3:.1f} ms between two samples"))
                 ending = "fault"
                 break
-            position = sample.pose[:3, 3]
+            position, R = sample.pose[:3, 3], sample.pose[:3, :3]
             x = float(d @ position) - p0
-            F_raw = float(d @ sample.wrench[:3])
+            force = sample.wrench[:3]
+            if payload is not None:
+                force = force - payload.weight(R)[:3]
             same = same + 1 if np.array_equal(sample.wrench, last_wrench) else 0
             last_wrench = sample.wrench
             stale = same >= task.stale_samples
-            F = F_raw - bias
+            if phase == 0:
+                tared += 1
+                bias += (R.T @ force - bias) / tared
+            F = float(d @ (force - R @ bias))
             F_target, x_f = 0.0, 0.0
             if phase == 0:  # tare
-                tared += 1
-                bias += (F_raw - bias) / tared
                 if t + 0.5 * dt >= task.tare_time:
                     phase, phase_t = 1, t
+                    load = float(np.linalg.norm(bias))
+                    if load > task.tare_max:
+                        faults.append(_fault(t, "tare", _under_load(load, task, payload)))
+                        ending = "fault"
+                        break
             elif phase == 1:  # guarded approach
                 x_cmd += task.approach_speed * dt
                 if task.contact_force < F:
@@ -199,7 +213,8 @@ def run_robot(
         robot.stop()
     for f in stage.faults:  # the supervisor counts the samples it took: the run's time
         faults.append(_fault(stepped[min(f.sample, len(stepped) - 1)], f.kind, f.detail))
-    result = _result(rows, logged, stage, faults, ending, contact, bias, task.late_period)
+    tare = float(d @ origin[:3, :3] @ bias)  # along the normal, at the start
+    result = _result(rows, logged, stage, faults, ending, contact, tare, task.late_period)
     if walk is None:  # a press: no path columns
         for name in ("s", "d_lat", "feed", "F_n"):
             del result.columns[name]
@@ -292,6 +307,16 @@ def _pose(
     if walk is not None:
         pose[:3, 3] += tangents @ walk.point()
     return pose
+
+
+def _under_load(load: float, task: Any, payload: Payload | None) -> str:
+    """Why taring refused a bias of ``load`` (N)."""
+    known = "beyond its identified load" if payload is not None else "(robot.payload: none)"
+    return (
+        f"{load:.3g} N on the sensor at rest {known}, over tare_max {task.tare_max:g} N: "
+        f"under load (the tool touches something, or its load is not identified: "
+        f"compliant robot identify-load)"
+    )
 
 
 def _fault(t: float, kind: str, detail: str) -> dict[str, Any]:

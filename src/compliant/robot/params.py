@@ -6,13 +6,14 @@ No robot library is imported here: a robot scenario validates without one.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 
 from .._numeric import check_params
 
-__all__ = ["NORMALS", "RobotParams", "named_frame"]
+__all__ = ["NORMALS", "RobotParams", "ToolParams", "named_frame"]
 
 #: The base-frame directions a scenario may name as the surface normal, pointing into it.
 NORMALS = {
@@ -46,8 +47,14 @@ class RobotParams:
       plane tilted 20 degrees about x is ``tilt = [20, 0, 0]``). The task frame's z is
       the normal the force loop runs along, its x and y the tangent plane a path
       (``[path]``) moves in; the tool's orientation holds the pose the robot started in.
-    - ``tare_time`` (s): the force reading averaged at rest before moving, and subtracted
-      from every later sample (bias taring).
+    - ``tare_time`` (s): the wrench read at rest before moving is averaged into the
+      sensor's bias (in the tool's frame, the load removed), which every later sample has
+      removed as the tool turns (bias taring); a bias of more than ``tare_max`` (N) is
+      refused: the sensor is under load (the tool touches something, or carries a load
+      that is not identified).
+    - ``payload``: a load file (``compliant robot identify-load``: the tool's mass and
+      centre, :mod:`compliant.robot.payload`), whose weight is removed from every sample
+      at the tool's orientation then; ``gravity`` (m/s^2, base frame: the robot's mount).
     - ``approach_speed`` (m/s), ``contact_force`` (N), ``approach_max`` (m): the guarded
       approach moves the reference along the normal at ``approach_speed`` until the
       tared force exceeds ``contact_force``, then hands over to the force compensator at
@@ -64,6 +71,9 @@ class RobotParams:
     normal: str = "-z"
     tilt: tuple[float, float, float] = (0.0, 0.0, 0.0)
     tare_time: float = 0.2
+    tare_max: float = 4.0
+    payload: str = ""
+    gravity: tuple[float, float, float] = (0.0, 0.0, -9.81)
     approach_speed: float = 0.01
     contact_force: float = 2.0
     approach_max: float = 0.1
@@ -83,9 +93,13 @@ class RobotParams:
             raise ValueError(
                 f"RobotParams.tilt must be three angles in degrees (about x, y, z), got {tilt!r}"
             )
+        g = self.gravity
+        if not (len(g) == 3 and all(isinstance(v, float) and math.isfinite(v) for v in g)):
+            raise ValueError(f"RobotParams.gravity must be three finite numbers (m/s^2), got {g!r}")
         check_params(
             self,
             positive=(
+                "tare_max",
                 "approach_speed",
                 "contact_force",
                 "approach_max",
@@ -113,3 +127,19 @@ class RobotParams:
     def direction(self) -> np.ndarray:
         """The unit normal, into the surface, in the base frame: the task frame's z."""
         return self.frame[:, 2]
+
+
+@dataclass(frozen=True, slots=True)
+class ToolParams:
+    """The load the robot simulators' tool carries (``[tool]``; a real robot's is what it
+    is): ``mass`` (kg) centred at ``com`` (m, the tool frame, from the tool centre point),
+    read by the wrench sensor as a tool the controller was not told of."""
+
+    mass: float = 0.0
+    com: tuple[float, float, float] = (0.0, 0.0, 0.0)
+
+    def __post_init__(self) -> None:
+        check_params(self, nonnegative=("mass",))
+        c = self.com
+        if not (len(c) == 3 and all(isinstance(v, float) and math.isfinite(v) for v in c)):
+            raise ValueError(f"ToolParams.com must be three finite numbers (m), got {c!r}")

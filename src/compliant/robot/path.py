@@ -154,6 +154,9 @@ class Motion:
         self._out.pass_to_input(self._in)
         self.s, self.v = float(self._out.new_position[0]), float(self._out.new_velocity[0])
         if result == Result.Finished:
+            if not self.halted:  # at the waypoint, not within ruckig's tolerance of it
+                self.s = self._ends[0]
+                self._in.current_position = [self.s]
             self._ends.pop(0)
             self.done = self.halted or not self._ends
             if not self.done:  # on to the next waypoint, from rest

@@ -6,8 +6,10 @@ The compensator runs here and commands positions, as the paper's scheme does: ea
 (500 Hz on e-Series, 125 Hz on CB3). The measured pose is ``getActualTCPPose`` (a rotation
 vector, base frame) and the wrench ``getActualTCPForce``: the external force on the tool
 centre point, base frame, which is reported here, as the loop expects, as the force the
-tool applies (its negative). The controller's watchdog stops the script's motion when the
-loop stops kicking it. UR's own force mode is not used.
+tool applies (its negative). The sensor is not zeroed (``zeroFtSensor`` would zero a load
+as well): the loop tares it itself, in the tool's frame, and refuses a bias beyond
+``robot.tare_max``. The controller's watchdog stops the script's motion when the loop stops
+kicking it. UR's own force mode is not used.
 """
 
 from __future__ import annotations
@@ -119,7 +121,6 @@ class UR:
     def start(self) -> Sample:
         if self._control is not None:
             try:
-                self._control.zeroFtSensor()
                 self._control.setWatchdog(WATCHDOG)
             except Exception as exc:
                 raise RobotError(f"starting: {exc}") from None

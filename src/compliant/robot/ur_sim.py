@@ -25,14 +25,17 @@ tool's start pose (:data:`START_POSITION`, the tool along the normal) onto the a
 at :data:`TIP_START`. Each
 period the servoL target goes, as on the arm loop, through the normal axis's servo
 dynamics (1) in free space (``ARM``: ``a = 40`` 1/s, ``b = 400`` 1/s^2, 20 rad/s,
-critically damped, a UR's position loop), then IK (orientation held) and the stiff joint
-servo, over MuJoCo steps of 0.5 ms; at every step the surface ``environment.x_e`` m
+critically damped, a UR's position loop), then IK (to the target's orientation) and the
+stiff joint servo, over MuJoCo steps of 0.5 ms, under the scenario's ``robot.gravity``
+(base frame, turned into the arm's); at every step the surface ``environment.x_e`` m
 beyond the tool's start pushes on the tip (``F = k_e d + c_e d'``, N/m; the
 ``environment.changes`` count from the first contact of a press, as the simulated
 Franka's). ``actual_TCP_pose`` and ``actual_TCP_speed`` are the tip's after the period's
 last MuJoCo step (its orientation's drift from the held one included),
-``actual_TCP_force`` the wrist F/T sensor's external force at that step (the tool's
-weight removed, its inertia not), base frame.
+``actual_TCP_force`` the wrist F/T sensor's external wrench at that step (base frame,
+moments about the TCP; the tool's own weight removed, its inertia not, and a ``[tool]``
+load, the scenario's, read as a tool the controller was not told of); ``zeroFtSensor``
+zeroes it in the sensor's frame, which turns with the tool.
 """
 
 from __future__ import annotations
@@ -71,8 +74,9 @@ CONTROLLERS = {
     "e-series": ((5, 11, 1, 108318), "URSoftware 5.11.1.108318 (Mar 22 2021)", 500.0),
     "cb3": ((3, 15, 7, 106331), "URSoftware 3.15.7.106331 (Sep 28 2021)", 125.0),
 }
-#: The arm's position controller: its normal axis a UR's servo, 20 rad/s critically damped.
-ARM = ArmParams(normal_a=40.0, normal_b=400.0)
+#: The arm's position controller: its normal axis a UR's servo, 20 rad/s critically damped;
+#: its joints as fast as 1 rad/s (a UR's reach pi).
+ARM = ArmParams(normal_a=40.0, normal_b=400.0, joint_speed=1.0)
 #: The tool's start position (m, base frame); the tool points along the normal (down, a
 #: half turn about x, for "-z"): :func:`start_rotation`.
 START_POSITION = (0.4, 0.1, 0.3)
@@ -127,24 +131,30 @@ class URSim:
         self.surface = Surface(params)
         self.version, self.polyscope, frequency = CONTROLLERS[controller]
         self.period = 1.0 / frequency if period is None else period  # s: the controller's
-        self.arm = Arm(ARM, self.period)
+        self.frame = base_to_task(scenario.robot.frame)
+        self.arm = Arm(ARM, self.period, gravity=self.frame @ np.array(scenario.robot.gravity))
+        self.start_rotation = start_rotation(self.frame[1])
+        # the TCP's frame in the tip's (a constant turn: the tip holds arm.rotation at start)
+        self.tcp_in_tip = self.arm.rotation.T @ self.frame @ self.start_rotation.as_matrix()
+        tool = scenario.tool
+        if tool is not None and tool.mass > 0.0:
+            self.arm.carry(tool.mass, self.tcp_in_tip @ np.array(tool.com))
         self.q_d = self.arm.start(np.array(TIP_START))
         self.qd_d = np.zeros(self.arm.model.nv)
         self.normal = ServoAxis(
             ServoAxisParams.from_ab(ARM.normal_a, ARM.normal_b, 1.0), FreeSpace(), self.period
         )
         self.y_m, self.v_m = TIP_START[1], 0.0  # the normal servo's output (in, in/s)
-        self.frame = base_to_task(scenario.robot.frame)
         self.friction = float(env.friction)
         self.freeze_wrench_after = freeze_wrench_after
         self.lock = threading.RLock()
         self.time = 0.0
-        self.start_rotation = start_rotation(self.frame[1])
+        self._turned: tuple[tuple[float, ...], np.ndarray | None] = ((), None)
         self._t = 0.0  # s since the press began (the stiffness schedule's time)
         self.start = np.array([*START_POSITION, *self.start_rotation.as_rotvec()])
         self.target = self.start.copy()
         self.force = np.zeros(6)  # the wrist sensor's external wrench on the tool, base frame
-        self.offset = np.zeros(6)  # zeroFtSensor's
+        self.offset = np.zeros(6)  # zeroFtSensor's, in the TCP's frame (the sensor turns)
         self.F = 0.0  # the surface's force on the tip (N)
         self.contact_time: float | None = None
         self.left = 0.0
@@ -159,6 +169,7 @@ class URSim:
         self.frozen: np.ndarray | None = None
         self._jacr = np.zeros((3, self.arm.model.nv))
         self._observe()
+        self.force = self._wrench()  # at rest, as the arm starts
 
     # -- the arm ------------------------------------------------------------------------
 
@@ -180,14 +191,18 @@ class URSim:
                 self.left = self.time
             elif self.contact_time is not None and self.time - self.left > RESTART_SECONDS:
                 self.contact_time = None
-            wrench = np.zeros(6)
-            wrench[:3] = self.frame.T @ (self.arm.measured_force() * LBF)
+            wrench = self._wrench()
             t = self.contact_time
             if t is not None and self.time - t >= self.freeze_wrench_after:
                 if self.frozen is None:
                     self.frozen = wrench
                 wrench = self.frozen
             self.force = wrench
+
+    def _wrench(self) -> np.ndarray:
+        """The wrist sensor's external wrench now, base frame (N, N m about the TCP)."""
+        external = self.arm.external_wrench()
+        return np.concatenate([self.frame.T @ external[:3], self.frame.T @ external[3:]])
 
     def _move(self, k_e: float) -> None:
         """The target through the normal servo (1), IK and the joint servo, one period of
@@ -196,7 +211,7 @@ class URSim:
         goal = np.array(TIP_START) + self.frame @ (self.target[:3] - self.start[:3]) / IN
         self.y_m, self.v_m = self.normal.advance(self.y_m, self.v_m, float(goal[1]), 0.0)
         goal[1] = self.y_m
-        q_new = arm.reference(goal, self.q_d, self.period)
+        q_new = arm.reference(goal, self.q_d, self.period, self._tip_rotation())
         self.qd_d = (q_new - self.q_d) / self.period
         self.q_d = q_new
         strips = bool(self.surface.params.strips)
@@ -214,6 +229,17 @@ class URSim:
             arm.apply_tip_force((drag[0] / LBF, -self.F / LBF, drag[1] / LBF))
             arm.servo(self.q_d, self.qd_d)
             mujoco.mj_step2(m, d)
+
+    def _tip_rotation(self) -> np.ndarray | None:
+        """The tip's orientation (arm frame) the target's asks for; None while it is the
+        start's (the arm holds its own)."""
+        turn = tuple(self.target[3:].tolist())
+        if turn != self._turned[0]:
+            R = Rotation.from_rotvec(turn).as_matrix()
+            held = np.allclose(R, self.start_rotation.as_matrix(), atol=1e-12)
+            tip = None if held else self.frame @ R @ self.tcp_in_tip.T
+            self._turned = (turn, tip)
+        return self._turned[1]
 
     def _observe(self) -> None:
         """The TCP's pose and speed now, base frame (the kinematics brought up to the state
@@ -284,7 +310,8 @@ class URSim:
                 if command == SERVO_STOP:
                     self.target = np.array(self.pose())
                 elif command == ZERO_FT:
-                    self.offset = self.force.copy()
+                    R = Rotation.from_rotvec(self._pose[3:]).as_matrix().T
+                    self.offset = np.concatenate([R @ self.force[:3], R @ self.force[3:]])
                 elif command == WATCHDOG:
                     f = self.double_in[0]
                     self.watchdog = 1.0 / f if f > 0 else None
@@ -301,7 +328,11 @@ class URSim:
         if name == "actual_TCP_speed":
             return self.speed()
         if name == "actual_TCP_force":
-            return (self.force - self.offset).tolist()
+            o = self.offset
+            if not o.any():
+                return self.force.tolist()
+            R = Rotation.from_rotvec(self._pose[3:]).as_matrix()
+            return (self.force - np.concatenate([R @ o[:3], R @ o[3:]])).tolist()
         if name == "runtime_state":
             return self.runtime_state
         if name == "robot_mode":

@@ -30,7 +30,7 @@ from ..models import (
     SurfaceParams,
     VirtualSurfaceParams,
 )
-from ..robot.params import RobotParams
+from ..robot.params import RobotParams, ToolParams
 from ..robot.path import PathParams
 from .coerce import ScenarioError, build_dataclass, coerce
 from .source import builtin_names, parse_override, read, set_key
@@ -175,6 +175,7 @@ class Scenario:
     data: dict[str, Any]
     robot: RobotParams | None = None  # a robot scenario: the task on a real arm (SI)
     path: PathParams | None = None  # a robot scenario's path in the tangent plane
+    tool: ToolParams | None = None  # the load of a robot simulator's tool
 
     @property
     def samples(self) -> int:
@@ -194,6 +195,7 @@ _SECTIONS = {
     "arm",
     "robot",
     "path",
+    "tool",
     "proximity",
     "supervisor",
     "faults",
@@ -345,6 +347,7 @@ def validate(data: dict[str, Any], where: str) -> Scenario:
         data=data,
         robot=_robot(data, units, supervisor, mode) if "robot" in data else None,
         path=_path(data),
+        tool=_tool(data),
     )
 
 
@@ -359,6 +362,15 @@ def _path(data: dict[str, Any]) -> PathParams | None:
             "reference.s_travel)"
         )
     return build_dataclass(PathParams, data["path"], "path")
+
+
+def _tool(data: dict[str, Any]) -> ToolParams | None:
+    """A robot scenario's ``[tool]``: the load its simulators' tool carries."""
+    if "tool" not in data:
+        return None
+    if "robot" not in data:
+        raise ScenarioError("tool: only the robot simulators carry a [tool] load")
+    return build_dataclass(ToolParams, data["tool"], "tool")
 
 
 def _check_faults(faults: FaultParams, duration: float, dt: float, supervisor: Any) -> None:
