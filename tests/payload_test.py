@@ -100,7 +100,8 @@ def test_identify_load_finds_the_arms_load_and_its_check_holds(identified):
     data = json.loads((out / "load.json").read_text())
     assert data["mass"] == pytest.approx(1.0, abs=0.01)
     assert data["com"] == pytest.approx([0.05, 0.0, -0.05], abs=0.001)
-    assert data["check_force_max_N"] < 0.5  # a 90-degree turn and back
+    assert data["check_force_max_N"] < 0.5  # at rest along a 90-degree turn
+    assert data["fit"]["check_moving_max_N"] < 2.0  # its inertia, while turning
 
 
 def test_the_identified_load_removed_holds_the_force_through_a_turn_it_never_saw(identified):

@@ -3,6 +3,7 @@ and the real protocol (franky-sim), in real time; and what `compliant robot` ref
 
 import importlib.util
 import json
+import re
 import signal
 import subprocess
 import sys
@@ -276,3 +277,41 @@ def test_a_wipe_completes_across_the_strips_on_a_tilted_plane(tilt, tmp_path):
     assert summary["timing"]["period_median_ms"] == pytest.approx(1.0)  # the robot's clock
     assert summary["verdict"]["stable"] is True and summary["verdict"]["reached"] is True
     assert data.s.iloc[-1] == pytest.approx(0.1)  # m of path, from the contact point
+
+
+TOOL = ("--set", "tool.mass=1.0", "--set", "tool.com=[0.05, 0.0, -0.05]")  # 5 cm off axis
+
+
+@pytest.mark.robot
+@needs_sim
+def test_the_tools_load_is_identified_on_the_simulated_franka_and_removed(tmp_path):
+    """1 kg with its centre 5 cm off the tool's axis on franky-sim's hand (MuJoCo's
+    dynamics and sensors, a load franky-sim's controller is not told of): identified
+    through pylibfranka, then removed along a 90-degree turn within 0.5 N; a press
+    with it removed completes as one without; unidentified, taring it is refused."""
+    sim = Simulator(*TOOL)
+    try:
+        command = [*COMPLIANT, "robot", "identify-load", "franka-press", "--robot", "franka"]
+        found = subprocess.run(
+            [*command, "--host", "127.0.0.1", "--out", str(tmp_path / "load"), *TOOL],
+            capture_output=True,
+            text=True,
+        )
+        load_file = tmp_path / "load" / "load.json"
+        payload = ("--set", f'robot.payload="{load_file}"')
+        pressed = robot(tmp_path / "press", *TOOL, *payload)
+        refused = robot(tmp_path / "refused", *TOOL)
+    finally:
+        sim.stop()
+    assert found.returncode == 0, found.stdout + found.stderr
+    data = json.loads(load_file.read_text())
+    assert data["mass"] == pytest.approx(1.0, abs=0.01)
+    assert data["com"] == pytest.approx([0.05, 0.0, -0.05], abs=0.001)
+    assert data["check_force_max_N"] < 0.5
+    assert pressed.returncode == 0, pressed.stdout + pressed.stderr
+    press, summary = read(tmp_path / "press")
+    assert abs(press.F[press.phase == 2].iloc[-1] - 10.0) < 0.5
+    assert abs(summary["bias_N"]) < 0.5  # the load removed, not tared
+    said = re.search(r"tare: ([0-9.]+) N on the sensor at rest", refused.stdout)
+    assert refused.returncode == 1 and said, refused.stdout
+    assert float(said.group(1)) == pytest.approx(9.81, abs=0.2)  # franky-sim's arm sags

@@ -179,3 +179,28 @@ def test_a_wipe_completes_across_the_strips_through_ur_rtde(tmp_path):
     assert summary["verdict"]["stable"] is True and summary["verdict"]["reached"] is True
     assert {"s", "F_n", "d_lat", "feed"} <= set(data.columns)
     assert (tmp_path / "wipe.png").exists()
+
+
+@pytest.mark.robot
+@needs_client
+def test_the_tools_load_is_identified_through_ur_rtde_and_removed(tmp_path):
+    """1 kg, 5 cm off the tool's axis, on the emulator's arm (MuJoCo's wrist sensor, under
+    the base frame's gravity): identified through ur_rtde's servoL and actual TCP force,
+    removed along a 90-degree turn within 0.5 N (at rest every 15 degrees)."""
+    tool = ("--set", "tool.mass=1.0", "--set", "tool.com=[0.05, 0.0, -0.05]")
+    emulator = Emulator(*tool)
+    try:
+        command = [*COMPLIANT, "robot", "identify-load", "ur-press", "--robot", "ur"]
+        found = subprocess.run(
+            [*command, "--host", "127.0.0.1", "--out", str(tmp_path), *tool],
+            capture_output=True,
+            text=True,
+            timeout=180,
+        )
+    finally:
+        emulator.stop()
+    assert found.returncode == 0, found.stdout + found.stderr
+    data = json.loads((tmp_path / "load.json").read_text())
+    assert data["mass"] == pytest.approx(1.0, abs=0.01)
+    assert data["com"] == pytest.approx([0.05, 0.0, -0.05], abs=0.001)
+    assert data["check_force_max_N"] < 0.5

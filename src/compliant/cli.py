@@ -412,8 +412,9 @@ def _identify_load(loaded: Any, kind: str, host: str, out: Path, realtime: str |
     )
     limit = loaded.robot.contact_force
     click.echo(
-        f"check: turned {motion.check:g} degrees and back, the load removed: force at most "
-        f"{found.check_force_max:.3g} N (contact_force {limit:g} N)"
+        f"check: at rest every {motion.check / 6:g} degrees of a {motion.check:g}-degree turn, "
+        f"the load removed: force at most {found.check_force_max:.3g} N (contact_force "
+        f"{limit:g} N; {fig['check_moving_max_N']:.3g} N while turning)"
     )
     click.echo(
         f'wrote {folder}/load.json: name it in the scenario, robot.payload = "{folder}/load.json"'

@@ -21,7 +21,10 @@ with four changes, each made by subclassing or wrapping, none by editing it:
   the weight of a ``[tool]`` load (the scenario's): a body of its mass at the tool centre
   point's frame, added to the hand before the model is compiled, whose wrench on the
   hand MuJoCo's force and torque sensors read (moments about the tool centre point), a
-  load the controller was not told of (franky-sim's gravity compensation omits it);
+  load the controller was not told of (franky-sim's gravity compensation omits it),
+  averaged over the last four physics steps (franky-sim's joint PD, explicit at the
+  physics rate, rings a loaded hand at 500 Hz, some 6 m/s^2 for a micrometre once the
+  tool is turned: no robot's filtered estimate passes that);
 - **the pose**: franky-sim 1.0.4 reports the commanded pose as ``O_T_EE`` (its forward
   kinematics returns a reference that the next call overwrites); it is copied here, so
   ``O_T_EE`` is the measured pose;
@@ -51,6 +54,7 @@ HOST = "127.0.0.1"
 TCP_OFFSET = 0.1034  # m: the FR3 hand's tool centre point beyond the hand frame, along its z
 RESTART_SECONDS = 0.5  # s out of contact after which a contact is a new press
 STICK_SPEED = 1e-3  # m/s: below this tangent speed, friction is proportional to it
+LOAD_STEPS = 4  # physics steps (ms) a [tool] load's wrench is averaged over
 
 
 def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:  # np.cross costs ~20 µs on 3-vectors
@@ -138,22 +142,27 @@ class Load:
 
         hand = next(b for b in sim.worldbody.iter("body") if b.get("name") == "robot0_hand")
         body = ET.SubElement(hand, "body", name="robot0_load", pos=f"0 0 {TCP_OFFSET}")
-        inertia = " ".join([f"{1e-4 * tool.mass}"] * 3)
+        inertia = " ".join([f"{1e-3 * tool.mass}"] * 3)
         com = " ".join(map(str, tool.com))
         ET.SubElement(body, "inertial", pos=com, mass=str(tool.mass), diaginertia=inertia)
         ET.SubElement(body, "site", name="robot0_load_ft")
         sensors = ET.SubElement(sim.scene, "sensor")
         ET.SubElement(sensors, "force", name="robot0_load_force", site="robot0_load_ft")
         ET.SubElement(sensors, "torque", name="robot0_load_torque", site="robot0_load_ft")
-        self.sim = sim
+        self.readings = [np.zeros(6)] * LOAD_STEPS  # the last physics steps' readings
+
+    def __call__(self, sim: Any) -> None:
+        """Each physics step: the hand's wrench on the load, as MuJoCo's sensors read it
+        (base frame, about the tool centre point)."""
+        d = sim.data
+        R = d.site("robot0_load_ft").xmat.reshape(3, 3)
+        f, tau = d.sensor("robot0_load_force").data, d.sensor("robot0_load_torque").data
+        self.readings = [*self.readings[1:], np.concatenate([R @ f, R @ tau])]
 
     def wrench(self) -> np.ndarray:
         """The wrench the load applies through the tool (base frame, N and N m about the tool
-        centre point): the hand's on the load, as MuJoCo's sensors read it."""
-        m, d = self.sim.model, self.sim.data
-        R = d.site("robot0_load_ft").xmat.reshape(3, 3)
-        f, tau = d.sensor("robot0_load_force").data, d.sensor("robot0_load_torque").data
-        return np.concatenate([R @ f, R @ tau]) if m is not None else np.zeros(6)
+        centre point), averaged over the last :data:`LOAD_STEPS` physics steps."""
+        return np.mean(self.readings, axis=0)
 
 
 def _robot_class(base: type, surface: Surface, load: Load | None) -> type:
@@ -223,6 +232,8 @@ def serve(
         load = Load(sim, tool) if tool is not None and tool.mass > 0.0 else None
         robot.__class__ = _robot_class(type(robot), surface, load)
         sim.register_pre_step_callback(surface)
+        if load is not None:
+            sim.register_pre_step_callback(load)
         frozen: dict[str, Any] = {}
         if math.isfinite(freeze_wrench_after):
             state = type(robot).state

@@ -20,7 +20,7 @@ In the tool frame, with ``g_t = R' g``, both are linear in the unknowns::
 so that readings at rest in poses whose ``g_t`` are not all alike give ``m`` and ``b_f``
 (P3), and, with ``g_t`` along two directions or more, ``m c`` and ``b_tau`` (P4), each a
 linear least-squares problem (:func:`fit`). :func:`identify_load` turns the tool through
-such poses on a robot, at rest in each, and then checks the fit on a 90-degree turn.
+such poses on a robot, at rest in each, and then checks the fit along a 90-degree turn.
 """
 
 from __future__ import annotations
@@ -148,7 +148,8 @@ class LoadMotion:
     it encircles); ``speed`` (rad/s), the peak of each turn's cosine
     profile (the paper's, (1 - cos) / 2); ``settle`` (s) at rest before ``average`` (s)
     of readings are averaged; ``check`` (degrees), the turn about the tool's x on which
-    the fit is then checked (the force read, the load removed)."""
+    the fit is then checked, at rest every sixth of it (the force read, the load
+    removed)."""
 
     angle: float = 30.0
     speed: float = 0.5
@@ -167,7 +168,9 @@ class LoadMotion:
 class Identification:
     """What :func:`identify_load` found: the load, the fit's figures, the readings (one
     row per pose: the turn as a rotation vector, rad, tool frame, then the wrench, base
-    frame) and the largest force (N) read along the check's turn with the load removed."""
+    frame) and the largest force (N) read at rest along the check's turn with the load
+    removed (the fit's figures add the largest while turning, ``check_moving_max_N``:
+    the load's inertia, which is not removed, and the robot's jerks)."""
 
     payload: Payload
     figures: dict[str, float]
@@ -178,68 +181,64 @@ class Identification:
 def identify_load(robot: Any, motion: LoadMotion, gravity: np.ndarray) -> Identification:
     """Turn the tool of ``robot`` (:class:`compliant.robot.loop.Robot`) through
     ``motion``'s poses about its start position, at rest in each, fit the load (:func:`fit`),
-    then turn it by ``motion.check`` degrees and back, reading the force with the load
-    removed. Every exit holds the last commanded pose (:meth:`Robot.stop`); a lost
-    connection raises :class:`RobotError`."""
+    then check it: turn by ``motion.check`` degrees about the tool's x in six steps, at
+    rest after each, reading the force with the load and bias removed, and back. Every
+    exit holds the last commanded pose (:meth:`Robot.stop`); a lost connection raises
+    :class:`RobotError`."""
     dt = robot.period
-    turns = motion.poses()
     try:
         sample = robot.start()
         start = sample.pose.copy()
         R0 = Rotation.from_matrix(start[:3, :3])
-        rotations, wrenches, readings = [], [], []
         current = Rotation.identity()
+        moving: list[Any] = []  # the samples of the check's turns
 
-        def turn(to: Rotation, observe: Any = None) -> Any:
-            """From ``current`` to ``to`` on a cosine profile; ``observe`` each sample."""
-            nonlocal sample
-            angle = float((current.inv() * to).magnitude())
-            duration = max(math.pi * angle / (2.0 * motion.speed), dt)
-            steps = math.ceil(duration / dt)
+        def turn(to: Rotation) -> None:
+            """From ``current`` to ``to`` on a cosine profile."""
+            nonlocal current
             delta = (current.inv() * to).as_rotvec()
+            duration = max(math.pi * float(np.linalg.norm(delta)) / (2.0 * motion.speed), dt)
+            steps = math.ceil(duration / dt)
             for i in range(1, steps + 1):
                 s = 0.5 * (1.0 - math.cos(math.pi * i / steps))
                 _command(robot, start, R0 * current * Rotation.from_rotvec(s * delta))
-                sample = robot.read()
-                if observe is not None:
-                    observe(sample)
-            return to
+                moving.append(robot.read())
+            current = to
 
-        def hold(seconds: float) -> list[Any]:
-            nonlocal sample
+        def at_rest() -> tuple[np.ndarray, np.ndarray]:
+            """The orientation and the wrench, averaged at rest after the settling."""
             held = []
-            for _ in range(max(1, round(seconds / dt))):
+            for _ in range(max(1, round(motion.settle / dt)) + max(1, round(motion.average / dt))):
                 _command(robot, start, R0 * current)
-                sample = robot.read()
-                held.append(sample)
-            return held
+                held.append(robot.read())
+            held = held[-max(1, round(motion.average / dt)) :]
+            R = _orthonormal(np.mean([s.pose[:3, :3] for s in held], axis=0))
+            return R, np.mean([s.wrench[:6] for s in held], axis=0)
 
-        for to in turns:
-            current = turn(Rotation.identity())  # each pose from the start
-            current = turn(to)
-            hold(motion.settle)
-            samples = hold(motion.average)
-            rotations.append(np.mean([s.pose[:3, :3] for s in samples], axis=0))
-            wrench = np.mean([s.wrench[:6] for s in samples], axis=0)
+        rotations, wrenches, readings = [], [], []
+        for to in motion.poses():
+            turn(Rotation.identity())  # each pose from the start
+            turn(to)
+            R, wrench = at_rest()
+            rotations.append(R)
             wrenches.append(wrench)
             readings.append([*map(float, to.as_rotvec()), *map(float, wrench)])
-        current = turn(Rotation.identity())
-        payload, figures = fit([_orthonormal(R) for R in rotations], wrenches, gravity)
-        tared = payload.bias
-        residual: list[float] = []
-
-        def check(s: Any) -> None:
-            R = s.pose[:3, :3]
-            b = np.asarray(tared)
-            left = s.wrench[:3] - payload.weight(R)[:3] - R @ b[:3]
-            residual.append(float(np.linalg.norm(left)))
-
-        check_turn = Rotation.from_rotvec([math.radians(motion.check), 0.0, 0.0])
-        current = turn(check_turn, check)
-        current = turn(Rotation.identity(), check)
+        turn(Rotation.identity())
+        payload, figures = fit(rotations, wrenches, gravity)
+        moving.clear()
+        left = []
+        for k in range(1, 7):
+            turn(Rotation.from_rotvec([math.radians(motion.check) * k / 6, 0.0, 0.0]))
+            R, wrench = at_rest()
+            left.append(float(np.linalg.norm(wrench[:3] - payload.reading(R)[:3])))
+        turn(Rotation.identity())
+        figures["check_moving_max_N"] = max(
+            float(np.linalg.norm(s.wrench[:3] - payload.reading(s.pose[:3, :3])[:3]))
+            for s in moving
+        )
     finally:
         robot.stop()
-    return Identification(payload, figures, readings, max(residual, default=math.nan))
+    return Identification(payload, figures, readings, max(left))
 
 
 def _orthonormal(R: np.ndarray) -> np.ndarray:
