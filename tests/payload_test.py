@@ -61,18 +61,19 @@ def test_poses_that_do_not_turn_the_tool_are_refused():
         fit([R, R, R], [np.zeros(6)] * 3, G)
 
 
-def test_the_arms_wrist_sensor_reads_a_point_mass_as_the_lever_rule_says():
+@pytest.mark.parametrize("scenario", ["ur-press", "wipe-arm"])  # the second tilted 20 degrees
+def test_the_arms_wrist_sensor_reads_a_point_mass_as_the_lever_rule_says(scenario):
     """MuJoCo's force and torque sensors (the simulator's dynamics, not the project's)
     against the closed form, at rest, at the start and turned."""
     from compliant.robot.arm_robot import ArmRobot
 
-    robot = ArmRobot(load("ur-press", TOOL))
+    robot = ArmRobot(load(scenario, TOOL))
     first = robot.start()
     start = first.pose.copy()
     for turn in ([0.0, 0.0, 0.0], [0.4, 0.0, 0.0], [0.0, -0.4, 0.0]):
         pose = start.copy()
         pose[:3, :3] = start[:3, :3] @ Rotation.from_rotvec(turn).as_matrix()
-        for _ in range(1500):  # 3 s: the arm at rest there
+        for _ in range(round(3.0 / robot.period)):  # 3 s: the arm at rest there
             robot.command(pose)
             sample = robot.read()
         expected = point_mass_reading(sample.pose[:3, :3], 1.0, [0.05, 0.0, -0.05], np.zeros(6))
