@@ -61,13 +61,16 @@ def test_poses_that_do_not_turn_the_tool_are_refused():
         fit([R, R, R], [np.zeros(6)] * 3, G)
 
 
-@pytest.mark.parametrize("scenario", ["ur-press", "wipe-arm"])  # the second tilted 20 degrees
-def test_the_arms_wrist_sensor_reads_a_point_mass_as_the_lever_rule_says(scenario):
+@pytest.mark.parametrize(
+    "scenario, tilt",
+    [("ur-press", "[0.0, 0.0, 0.0]"), ("wipe-arm", "[20.0, 30.0, 40.0]")],  # any task frame
+)
+def test_the_arms_wrist_sensor_reads_a_point_mass_as_the_lever_rule_says(scenario, tilt):
     """MuJoCo's force and torque sensors (the simulator's dynamics, not the project's)
-    against the closed form, at rest, at the start and turned."""
+    against the closed form, at rest, at the start and turned as commanded."""
     from compliant.robot.arm_robot import ArmRobot
 
-    robot = ArmRobot(load(scenario, TOOL))
+    robot = ArmRobot(load(scenario, [*TOOL, f"robot.tilt={tilt}"]))
     first = robot.start()
     start = first.pose.copy()
     for turn in ([0.0, 0.0, 0.0], [0.4, 0.0, 0.0], [0.0, -0.4, 0.0]):
@@ -76,6 +79,8 @@ def test_the_arms_wrist_sensor_reads_a_point_mass_as_the_lever_rule_says(scenari
         for _ in range(round(3.0 / robot.period)):  # 3 s: the arm at rest there
             robot.command(pose)
             sample = robot.read()
+        reached = Rotation.from_matrix(start[:3, :3].T @ sample.pose[:3, :3]).as_rotvec()
+        assert reached == pytest.approx(turn, abs=2e-3)
         expected = point_mass_reading(sample.pose[:3, :3], 1.0, [0.05, 0.0, -0.05], np.zeros(6))
         assert sample.wrench[:3] == pytest.approx(expected[:3], abs=0.02)
         assert sample.wrench[3:] == pytest.approx(expected[3:], abs=0.002)
