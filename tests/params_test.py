@@ -30,7 +30,7 @@ from compliant.models import (
     SurfaceParams,
     VirtualSurfaceParams,
 )
-from compliant.robot.params import RobotParams
+from compliant.robot.params import RobotParams, ToolParams
 from compliant.robot.path import PathParams
 
 
@@ -115,6 +115,7 @@ CASES = [
         RobotParams,
         dict(normal="-z"),
         {
+            "tare_max",
             "approach_speed",
             "contact_force",
             "approach_max",
@@ -124,6 +125,7 @@ CASES = [
         },
         {"tare_time", "retract"},
     ),
+    (ToolParams, {}, set(), {"mass"}),
 ]
 
 IDS = [case[0].__name__ for case in CASES]

@@ -107,7 +107,7 @@ def test_a_press_reaches_the_force_recovers_after_the_drop_and_retracts(
     assert summary["timing"]["periods"] == len(data) - 1
     with (tmp_path / "run.mcap").open("rb") as f:
         topics = {c.topic for c in make_reader(f).get_summary().channels.values()}
-    assert {"/force", "/motion", "/robot", "/law"} <= topics
+    assert {"/wrench", "/wrench/target", "/pose", "/signal/phase", "/tf_static"} <= topics
     if streamed:  # every sample streamed while it ran, as recorded
         times, F = rrd_scalars(tmp_path / "run.rrd", "/force/F")
         np.testing.assert_array_equal(F, data.F.to_numpy())

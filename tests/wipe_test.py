@@ -3,13 +3,13 @@ a wipe across strips 10 times stiffer each, against friction, on a tilted plane;
 must show (issue 25), the frame and signs under tilts, the friction the wrist sensor
 reads, and the path stopped by a lateral fault and by a force stop."""
 
-import json
 import subprocess
 import sys
 
 import numpy as np
 import pytest
 from mcap.reader import make_reader
+from mcap_ros2.decoder import DecoderFactory
 
 from compliant.control import ControlStage
 from compliant.robot.arm_robot import ArmRobot
@@ -157,14 +157,24 @@ def test_compliant_run_on_a_robot_scenario_runs_the_arm_model(tmp_path):
     assert done.returncode == 0, done.stdout + done.stderr
     assert "path: 100% done" in done.stdout
     assert (tmp_path / "w" / "wipe.png").stat().st_size > 10_000
-    with (tmp_path / "w" / "run.mcap").open("rb") as f:
-        reader = make_reader(f)
+    with (tmp_path / "w" / "run.mcap").open("rb") as f:  # ROS 2 messages (mcap-ros2-support)
+        reader = make_reader(f, decoder_factories=[DecoderFactory()])
         channels = {c.topic: c for c in reader.get_summary().channels.values()}
-        last = {}
-        for _, _, message in reader.iter_messages(topics=["/path"]):
-            last = json.loads(message.data)
-    assert "/path" in channels and "/arm" not in channels  # the path's s, not the arm's
-    assert last["s"] == pytest.approx(0.02) and set(last) == {"t", "s", "d_lat", "feed", "F_n"}
+        last, tf = {}, None
+        for _, channel, _, decoded in reader.iter_decoded_messages():
+            if channel.topic.startswith("/signal/"):
+                last[channel.topic] = decoded.data
+            elif channel.topic == "/tf_static":
+                tf = decoded.transforms[0]
+    assert {"/signal/s", "/signal/d_lat", "/signal/feed"} <= set(channels)
+    assert "/joint_states" not in channels  # a robot's run: no arm's joints
+    assert last["/signal/s"] == pytest.approx(0.02)  # m of path
+    assert (tf.header.frame_id, tf.child_frame_id) == ("base", "task")
+    q = tf.transform.rotation
+    from scipy.spatial.transform import Rotation
+
+    frame = load("wipe-arm").robot.frame  # the task frame of the 20-degree plane
+    assert Rotation.from_quat([q.x, q.y, q.z, q.w]).as_matrix() == pytest.approx(frame, abs=1e-12)
     for args, said in (
         (
             ["robot", "wipe-arm", "--robot", "arm", "--host", "127.0.0.1"],

@@ -60,19 +60,36 @@ FOLDER = _Folder()
 
 
 def _logs(view_help: str) -> Callable[[Callable[..., Any]], Callable[..., Any]]:
-    """The options ``--mcap`` and ``--view [live|save]`` (docs/logs.md)."""
+    """The options ``--mcap``, ``--view [live|save|foxglove]`` and ``--port`` (docs/logs.md)."""
 
     def add(func: Callable[..., Any]) -> Callable[..., Any]:
         func = click.option(
+            "--port",
+            type=click.IntRange(0, 65535),
+            default=8765,
+            help="The Foxglove server's port on 127.0.0.1 (--view foxglove; 0: any free one).",
+        )(func)
+        func = click.option(
             "--view",
-            type=click.Choice(["live", "save"]),
+            type=click.Choice(["live", "save", "foxglove"]),
             default=None,
             is_flag=False,
             flag_value="live",
             help=view_help,
         )(func)
-        help_mcap = "Also write run.mcap (Foxglove, PlotJuggler)."
-        return click.option("--mcap", "mcap", is_flag=True, help=help_mcap)(func)
+        help_mcap = (
+            "Also write run.mcap: ROS 2 messages in SI units (ros2, the default: ros2 bag, "
+            "rosbags, Foxglove), or JSON in the scenario's units (json)."
+        )
+        return click.option(
+            "--mcap",
+            "mcap",
+            type=click.Choice(["ros2", "json"]),
+            default=None,
+            is_flag=False,
+            flag_value="ros2",
+            help=help_mcap,
+        )(func)
 
     return add
 
@@ -139,7 +156,10 @@ def show_command(name: str) -> None:
     help="Run again with the stiffness and setpoint changed by 1e-12 relative; report how "
     "far the force moves (exit 1 if the result depends on rounding).",
 )
-@_logs("Show the run in a Rerun viewer (live), or write run.rrd (save). Extra: view.")
+@_logs(
+    "Show the run in a Rerun viewer (live), write run.rrd (save), or serve it to Foxglove "
+    "on ws://127.0.0.1:PORT until Ctrl-C (foxglove). Extra: view."
+)
 @_user_errors
 def run_command(
     scenario: str,
@@ -147,8 +167,9 @@ def run_command(
     overrides: tuple[str, ...],
     plot: bool,
     check: bool,
-    mcap: bool,
+    mcap: str | None,
     view: str | None,
+    port: int,
 ) -> None:
     """Run SCENARIO (a built-in name or a TOML file) and write its files to --out (a robot
     scenario: on the project's arm model, as compliant robot --robot arm)."""
@@ -158,15 +179,19 @@ def run_command(
     from .report.progress import reporting
 
     if view is not None:
-        _require_view()  # refused before the run, not after it
+        _require_view(view)  # refused before the run, not after it
     loaded = load(scenario, overrides)
+    if view == "foxglove" and loaded.sweep:
+        raise ValueError(
+            "--view foxglove serves one run, not a sweep (--mcap writes a file a case)"
+        )
     if loaded.robot is not None:
         if check:
             raise ScenarioError(
                 f"--check-conditioning: {loaded.name} is a robot scenario (the check is the "
                 f"simulated plants'); run it without"
             )
-        _on_robot(loaded, "arm", "", out, False, None, mcap, view, plot=plot)
+        _on_robot(loaded, "arm", "", out, False, None, mcap, view, plot=plot, port=port)
         return
     claim(out, "run", now=False)  # a bad --out is refused before the run
     durations = [case.duration for _, case in case_scenarios(loaded)]
@@ -187,11 +212,11 @@ def run_command(
     write_json(folder / "summary.json", summary)
     suffixes = _suffixes(key, cases)
     if mcap:
-        from .report.mcap_log import write_mcap
+        from .report.mcap_log import mcap_writer
 
         for case, suffix in zip(cases, suffixes, strict=True):
             write = functools.partial(
-                write_mcap,
+                mcap_writer(mcap),
                 result=case.result,
                 scenario=case.scenario.data,
                 summary=case.result.summary(),
@@ -208,7 +233,9 @@ def run_command(
                 draw = functools.partial(plot_proximity, case.result, title=title, margin=margin)
                 drawn &= _drawn(folder / f"proximity{suffix}.png", draw)
     click.echo(f"wrote {folder}/timeseries.csv and summary.json")
-    if view is not None:
+    if view == "foxglove":
+        _serve_foxglove(cases, suffixes, port)
+    elif view is not None:
         _view(folder, cases, suffixes, live=view == "live")
     verdicts = [summary["verdict"]] if key is None else [c["verdict"] for c in summary["cases"]]
     for case, v in zip(cases, verdicts, strict=True):
@@ -251,10 +278,13 @@ def _conditioning_line(c: dict[str, Any], units: str) -> str:
     )
 
 
-def _require_view() -> None:
+def _require_view(view: str = "live") -> None:
     """Refuse ``--view`` in one line without the optional extra (before anything runs)."""
     try:
-        import rerun  # noqa: F401
+        if view == "foxglove":
+            import foxglove  # noqa: F401
+        else:
+            import rerun  # noqa: F401
     except ImportError:
         raise ValueError("--view needs the optional extra: pip install 'compliant[view]'") from None
 
@@ -300,12 +330,38 @@ def _view(folder: Path, cases: list[Any], suffixes: list[str], *, live: bool) ->
             click.echo(f"wrote {path}")
 
 
-def _stream(folder: Path, name: str, *, live: bool) -> Any:
-    """A Rerun stream for a run while it runs: a viewer where a display exists, else
-    ``folder/run.rrd``, said so."""
+def _stream(folder: Path, loaded: Any, view: str, port: int) -> Any:
+    """A stream for a run while it runs: to Foxglove's clients on ``port``, or to Rerun
+    (a viewer where a display exists, else ``folder/run.rrd``, said so)."""
+    if view == "foxglove":
+        _require_view(view)
+        from .report.foxglove_view import Stream as Served
+
+        served = Served(port, units=loaded.units, task_frame=loaded.robot.frame.tolist())
+        click.echo(f"Foxglove: ws://127.0.0.1:{served.port()} (live, while the task runs)")
+        return served
     from .report.rerun_log import Stream
 
-    return Stream(save=None if _viewer(live) else folder / "run.rrd", name=name)
+    live = view == "live"
+    return Stream(save=None if _viewer(live) else folder / "run.rrd", name=loaded.name)
+
+
+def _serve_foxglove(cases: list[Any], suffixes: list[str], port: int) -> None:
+    """Serve the run to Foxglove's clients on ``port`` until Ctrl-C or SIGTERM."""
+    import signal
+    import threading
+
+    from .report.foxglove_view import serve_run
+
+    stop = threading.Event()
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, lambda *_: stop.set())
+    server = serve_run(cases[0].result, port, stop)
+    click.echo(
+        f"Foxglove: ws://127.0.0.1:{server.port} (each subscriber gets the run; Ctrl-C stops)"
+    )
+    sys.stdout.flush()
+    stop.wait()
 
 
 def _verdict_line(v: dict[str, Any]) -> str:
@@ -349,7 +405,10 @@ def _verdict_line(v: dict[str, Any]) -> str:
 @click.option(
     "--set", "overrides", multiple=True, metavar="KEY=VALUE", help="Override a scenario field."
 )
-@_logs("Stream the run to a Rerun viewer while it runs (live), or to run.rrd (save).")
+@_logs(
+    "Stream the run while it runs to a Rerun viewer (live), to run.rrd (save), or to "
+    "Foxglove on ws://127.0.0.1:PORT (foxglove). Extra: view."
+)
 @_user_errors
 def robot_command(
     words: tuple[str, ...],
@@ -359,8 +418,9 @@ def robot_command(
     dry_run: bool,
     realtime: str | None,
     overrides: tuple[str, ...],
-    mcap: bool,
+    mcap: str | None,
     view: str | None,
+    port: int,
 ) -> None:
     """Run SCENARIO's force task on a robot; write its files to --out. With identify-load:
     turn the tool through static poses in free space, identify its load and the sensor's
@@ -382,7 +442,7 @@ def robot_command(
             raise ValueError("identify-load: moves the tool; it takes no --dry-run, --mcap, --view")
         _identify_load(loaded, kind, host or "", out, realtime)
         return
-    _on_robot(loaded, kind, host or "", out, dry_run, realtime, mcap, view)
+    _on_robot(loaded, kind, host or "", out, dry_run, realtime, mcap, view, port=port)
 
 
 def _identify_load(loaded: Any, kind: str, host: str, out: Path, realtime: str | None) -> None:
@@ -430,10 +490,11 @@ def _on_robot(
     out: Path,
     dry_run: bool,
     realtime: str | None,
-    mcap: bool,
+    mcap: str | None,
     view: str | None,
     *,
     plot: bool = True,
+    port: int = 8765,
 ) -> None:
     """A robot scenario's task on ``kind`` (``compliant robot``; ``compliant run`` on the
     arm model): its files written to ``out``, a figure of its path (unless not ``plot``),
@@ -450,7 +511,7 @@ def _on_robot(
     robot = _robot(kind, host, realtime, dry_run, loaded)
     stage = ControlStage(build_compensator(loaded), loaded.supervisor)
     folder = claim(out, "run")
-    stream = None if view is None else _stream(folder, loaded.name, live=view == "live")
+    stream = None if view is None else _stream(folder, loaded, view, port)
     phases = ["taring", "approaching", "pressing", "retracting"]
 
     def observe(row: dict[str, float]) -> None:
@@ -486,9 +547,11 @@ def _on_robot(
         draw = functools.partial(plot_wipe, result, loaded.surface, walked, title=title)
         drawn = _drawn(folder / "wipe.png", draw)
     if mcap:
-        from .report.mcap_log import write_mcap
+        from .report.mcap_log import mcap_writer
 
-        write = functools.partial(write_mcap, result=result, scenario=loaded.data, summary=summary)
+        write = functools.partial(
+            mcap_writer(mcap), result=result, scenario=loaded.data, summary=summary
+        )
         write_atomic(folder / "run.mcap", write)
     timing = result.meta["timing"]
     click.echo(f"wrote {folder}/timeseries.csv and summary.json ({result.meta['ending']})")
@@ -675,12 +738,23 @@ def campaign_command(campaign: str, out: Path, workers: int | None, scheduler: s
 
 @cli.command("convert")
 @click.argument("folder", type=FOLDER)
-@click.option("--to", "to", type=click.Choice(["mcap"]), required=True, help="The format.")
+@click.option(
+    "--to",
+    "to",
+    type=click.Choice(["mcap", "mcap-json", "rosbag2"]),
+    required=True,
+    help="run.mcap of ROS 2 messages (mcap), of JSON (mcap-json), or a rosbag2 folder "
+    "FOLDER/rosbag2 (ros2 bag play).",
+)
 @_user_errors
 def convert_command(folder: Path, to: str) -> None:
-    """Write FOLDER/run.mcap from a run folder's timeseries.csv and summary.json."""
-    from .report.mcap_log import write_mcap
+    """Write FOLDER/run.mcap, or FOLDER/rosbag2, from a run folder's timeseries.csv and
+    summary.json."""
+    import tempfile
+
+    from .report.mcap_log import mcap_writer
     from .report.outputs import write_atomic
+    from .report.ros2_log import to_rosbag2
     from .sim import Result
 
     csv, summary_path = folder / "timeseries.csv", folder / "summary.json"
@@ -689,10 +763,22 @@ def convert_command(folder: Path, to: str) -> None:
     summary = _summary_of(summary_path) if summary_path.is_file() else {}
     if "sweep" in summary:
         raise ValueError(f"{folder}: a sweep; run it again with --mcap for one file a case")
+    if to == "rosbag2" and (folder / "rosbag2").exists():
+        raise ValueError(f"{folder}/rosbag2 exists: remove it first (nothing was written)")
     result = Result.read_csv(csv)
     result.meta.update(summary)
-    write_atomic(folder / "run.mcap", functools.partial(write_mcap, result=result, summary=summary))
-    click.echo(f"wrote {folder}/run.mcap")
+    write = functools.partial(
+        mcap_writer("json" if to == "mcap-json" else "ros2"), result=result, summary=summary
+    )
+    if to != "rosbag2":
+        write_atomic(folder / "run.mcap", write)
+        click.echo(f"wrote {folder}/run.mcap")
+        return
+    with tempfile.TemporaryDirectory(dir=folder, prefix=".rosbag2.") as tmp:
+        write(Path(tmp) / "run.mcap")
+        to_rosbag2(Path(tmp) / "run.mcap", Path(tmp) / "rosbag2")
+        (Path(tmp) / "rosbag2").rename(folder / "rosbag2")
+    click.echo(f"wrote {folder}/rosbag2 (ros2 bag play {folder}/rosbag2)")
 
 
 def _summary_of(path: Path) -> dict[str, Any]:

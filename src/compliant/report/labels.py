@@ -29,6 +29,10 @@ _SIGNALS = {
     "k_e_hat": (r"estimated stiffness $\hat k_e$", "{F}/{L}"),
     "k_e_sigma": (r"its standard error $\sigma_k$", "{F}/{L}"),
     "k_s": ("scheduled stiffness $k_s$", "{F}/{L}"),
+    "c_e_hat": (r"estimated damping $\hat c_e$", "{F} s/{L}"),
+    "F_hat": (r"predicted force $\hat F$", "{F}"),
+    "F_m": ("model force $F_m$", "{F}"),
+    "e_dot": (r"$\dot e$", "{F}/s"),
 }
 
 #: Campaign axes worth a name: the quantity and its unit.

@@ -29,7 +29,7 @@ import numpy as np
 from ..sim import Result
 from .labels import signal_unit, unit_names
 
-__all__ = ["TOPICS", "topics_of", "write_mcap"]
+__all__ = ["TOPICS", "mcap_writer", "topics_of", "write_mcap"]
 
 #: Topic -> the columns it carries (those a run has), with their units in L, F, s.
 TOPICS: dict[str, dict[str, str]] = {
@@ -164,3 +164,13 @@ def write_mcap(
             writer.add_metadata("summary", {"json": json.dumps(summary)})
         writer.finish()
     return path
+
+
+def mcap_writer(profile: str) -> Any:
+    """The writer of run.mcap for ``profile``: ``"ros2"`` (ROS 2 messages in SI,
+    :func:`compliant.report.ros2_log.write_ros2_mcap`) or ``"json"`` (:func:`write_mcap`)."""
+    if profile == "json":
+        return write_mcap
+    from .ros2_log import write_ros2_mcap
+
+    return write_ros2_mcap

@@ -219,6 +219,7 @@ def run_robot(
         for name in ("s", "d_lat", "feed", "F_n"):
             del result.columns[name]
     result.meta["units"] = scenario.units
+    result.meta["task_frame"] = frame.tolist()  # columns t1, t2, n in the base frame
     if walk is not None:
         result.meta.update(walk.figures(result.columns, scenario.setpoint))
         if stage.faults and ending == "completed":
