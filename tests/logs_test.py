@@ -316,3 +316,26 @@ def test_view_foxglove_streams_a_robot_run_while_it_runs(tmp_path):
     for _, ns, data in received:
         force = store.deserialize_cdr(data, "geometry_msgs/msg/WrenchStamped").wrench.force.z
         assert force == csv["F"][rows[ns]]  # newtons already: a robot scenario is SI
+
+
+def test_the_foxglove_layout_names_topics_the_runs_have():
+    """docs/foxglove-layout.json plots and shows only topics that runs publish (the
+    uniform law's estimate, the adaptive PI's gain, the force, the pose, the faults)."""
+    from pathlib import Path
+
+    from compliant.report.ros2_log import ros2_messages
+    from compliant.scenarios import run_cases
+
+    layout = json.loads((Path(__file__).parents[1] / "docs" / "foxglove-layout.json").read_text())
+    named = set()
+    for config in layout["configById"].values():
+        named |= {p["value"].split(".")[0] for p in config.get("paths", [])}
+        named |= set(config.get("topics", {}))
+        named |= {config["topicPath"]} if "topicPath" in config else set()
+    published = set()
+    for name in ("paper-6.1", "uniform", "fault-stiffness-jump"):
+        (case,) = run_cases(load(name, ["duration=0.2"]))
+        topics, _ = ros2_messages(case.result)
+        published |= {topic for topic, _, messages in topics if messages}
+    assert named <= published | {"/diagnostics"}, named - published
+    assert {"/wrench", "/wrench/target", "/signal/k_e_hat", "/signal/k_p", "/pose"} <= named

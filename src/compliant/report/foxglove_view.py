@@ -21,6 +21,7 @@ import numpy as np
 
 from ..sim import Result
 from .ros2_log import ros2_messages
+from .streaming import Batched
 
 __all__ = ["HOST", "Stream", "serve_run"]
 
@@ -116,44 +117,22 @@ def serve_run(result: Result, port: int, stop: threading.Event) -> Any:
     return server
 
 
-class Stream:
-    """A robot run sent to Foxglove's clients while it runs (module docstring):
-    ``stream(row)`` each period, ``close(faults)`` at the end. ``port()``: where it
-    listens."""
+class Stream(Batched):
+    """A robot run sent to Foxglove's clients while it runs (module docstring), in
+    batches of ``every`` rows (:class:`compliant.report.streaming.Batched`). ``port()``:
+    where it listens."""
 
     def __init__(self, port: int, *, units: str, task_frame: Any, every: int = 100) -> None:
-        self.every = every
         self._meta = {"units": units, "task_frame": task_frame}
         self._channels = _Channels()
         self._server = _start(port, MAX_BACKLOG)
-        self._rows: list[dict[str, float]] = []
-        self._lock = threading.Lock()
-        self._ready = threading.Event()
-        self._done = False
         self._static_sent = False
-        self._thread = threading.Thread(target=self._run, daemon=True)
-        self._thread.start()
+        super().__init__(every)
 
     def port(self) -> int:
         return int(self._server.port)
 
-    def __call__(self, row: dict[str, float]) -> None:
-        with self._lock:
-            self._rows.append(row)
-            if len(self._rows) >= self.every:
-                self._ready.set()
-
-    def _run(self) -> None:
-        while not self._done:
-            self._ready.wait(0.2)
-            self._ready.clear()
-            self._send()
-
-    def _send(self, faults: Sequence[dict[str, Any]] = ()) -> None:
-        with self._lock:
-            rows, self._rows = self._rows, []
-        if not rows and not faults:
-            return
+    def send(self, rows: list[dict[str, float]], faults: Sequence[dict[str, Any]] = ()) -> None:
         names = rows[0] if rows else {"t": 0.0}
         columns = {k: np.array([r.get(k, np.nan) for r in rows], dtype=float) for k in names}
         result = Result(columns, {**self._meta, "faults": list(faults)})
@@ -166,10 +145,8 @@ class Stream:
             for ns, data in messages:
                 chan.log(data, log_time=ns)
 
-    def close(self, faults: Sequence[dict[str, Any]] = ()) -> None:
-        """Send what is left and the faults; stop the server."""
-        self._done = True
-        self._ready.set()
-        self._thread.join()
-        self._send(faults)
+    def finish(self, faults: Sequence[dict[str, Any]]) -> None:
+        """The faults as diagnostics; the server stopped."""
+        if faults:
+            self.send([], faults)
         self._server.stop()

@@ -29,7 +29,7 @@ import numpy as np
 from ..sim import Result
 from .labels import signal_unit, unit_names
 
-__all__ = ["TOPICS", "mcap_writer", "topics_of", "write_mcap"]
+__all__ = ["TOPICS", "add_run_metadata", "mcap_writer", "topics_of", "write_mcap"]
 
 #: Topic -> the columns it carries (those a run has), with their units in L, F, s.
 TOPICS: dict[str, dict[str, str]] = {
@@ -158,12 +158,19 @@ def write_mcap(
             writer.add_message(
                 channel, log_time=ns, data=json.dumps(fault).encode(), publish_time=ns
             )
-        if scenario is not None:
-            writer.add_metadata("scenario", {"json": json.dumps(scenario)})
-        if summary is not None:
-            writer.add_metadata("summary", {"json": json.dumps(summary)})
+        add_run_metadata(writer, scenario, summary)
         writer.finish()
     return path
+
+
+def add_run_metadata(
+    writer: Any, scenario: dict[str, Any] | None, summary: dict[str, Any] | None
+) -> None:
+    """The metadata records ``scenario`` and ``summary`` (each as ``json``), if given."""
+    if scenario is not None:
+        writer.add_metadata("scenario", {"json": json.dumps(scenario)})
+    if summary is not None:
+        writer.add_metadata("summary", {"json": json.dumps(summary)})
 
 
 def mcap_writer(profile: str) -> Any:

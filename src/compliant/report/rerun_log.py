@@ -11,7 +11,6 @@ orientation) as a moving frame on ``arm/tool`` (inch, as the run is in).
 from __future__ import annotations
 
 import os
-import threading
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -20,6 +19,7 @@ import numpy as np
 
 from ..sim import Result
 from .mcap_log import topics_of
+from .streaming import Batched
 
 __all__ = ["Stream", "has_display", "log_run"]
 
@@ -63,20 +63,17 @@ def log_run(result: Result, *, save: str | Path | None = None, name: str = "comp
     return rec
 
 
-class Stream:
-    """A run sent to Rerun while it runs (a robot's task): ``stream(row)`` each period
-    with the row's named values (``t`` in s, the rest by their column names). The loop
-    only appends the row; a thread of its own sends every ``every`` rows together
-    (``send_columns``), so the viewer lags by about ``every`` periods and the control
-    loop never waits for Rerun (whose first send costs a quarter of a second: it is made
-    here, empty, before the run). ``close()`` sends the rest and the faults."""
+class Stream(Batched):
+    """A run sent to Rerun while it runs (a robot's task), in batches of ``every`` rows
+    (:class:`compliant.report.streaming.Batched`, ``send_columns``); Rerun's first send,
+    which costs a quarter of a second, is made here, empty, before the run."""
 
     def __init__(
         self, *, save: str | Path | None = None, name: str = "compliant", every: int = 100
     ) -> None:
         import rerun as rr
 
-        self._rr, self.every = rr, every
+        self._rr = rr
         self.rec = rr.RecordingStream(name)
         if save is not None:
             self.rec.save(str(save))
@@ -84,31 +81,10 @@ class Stream:
             self.rec.spawn()
         empty = [rr.TimeColumn("time", duration=[])]  # Rerun's start-up, now, not mid-run
         self.rec.send_columns("force/F", indexes=empty, columns=rr.Scalars.columns(scalars=[]))
-        self._rows: list[dict[str, float]] = []
         self._topics: dict[str, str] | None = None
-        self._lock = threading.Lock()
-        self._ready = threading.Event()
-        self._done = False
-        self._thread = threading.Thread(target=self._run, daemon=True)
-        self._thread.start()
+        super().__init__(every)
 
-    def __call__(self, row: dict[str, float]) -> None:
-        with self._lock:
-            self._rows.append(row)
-            if len(self._rows) >= self.every:
-                self._ready.set()
-
-    def _run(self) -> None:
-        while not self._done:
-            self._ready.wait(0.2)
-            self._ready.clear()
-            self._send()
-
-    def _send(self) -> None:
-        with self._lock:
-            rows, self._rows = self._rows, []
-        if not rows:
-            return
+    def send(self, rows: list[dict[str, float]]) -> None:
         rr = self._rr
         if self._topics is None:  # each column's entity, as the MCAP log groups them
             probe = Result({k: np.zeros(1) for k in rows[0]}, {})
@@ -122,12 +98,7 @@ class Stream:
             values = np.array([r[column] for r in rows], dtype=float)
             self.rec.send_columns(entity, indexes=time, columns=rr.Scalars.columns(scalars=values))
 
-    def close(self, faults: Sequence[dict[str, Any]] = ()) -> None:
-        """Send what is left and the faults; flush."""
-        self._done = True
-        self._ready.set()
-        self._thread.join()
-        self._send()
+    def finish(self, faults: Sequence[dict[str, Any]]) -> None:
         rr = self._rr
         for fault in faults:
             self.rec.set_time("time", duration=float(fault["t"]))

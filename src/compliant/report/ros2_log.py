@@ -28,7 +28,6 @@ and ``summary``, and ``units`` (topic or signal: its SI unit).
 
 from __future__ import annotations
 
-import json
 import re
 from pathlib import Path
 from typing import Any
@@ -237,6 +236,8 @@ def write_ros2_mcap(
     from mcap_ros2.writer import Writer
     from rosbags.typesys import Stores, get_typestore
 
+    from .mcap_log import add_run_metadata
+
     store = get_typestore(Stores.ROS2_HUMBLE)
     path = Path(path)
     topics, unit_of = ros2_messages(result, scenario)
@@ -249,10 +250,7 @@ def write_ros2_mcap(
             for i, (ns, message) in enumerate(messages):
                 writer.write_message(topic, schemas[kind], message, ns, ns, i)
         writer.add_metadata("units", unit_of)
-        if scenario is not None:
-            writer.add_metadata("scenario", {"json": json.dumps(scenario)})
-        if summary is not None:
-            writer.add_metadata("summary", {"json": json.dumps(summary)})
+        add_run_metadata(writer, scenario, summary)
         writer.finish()
     return path
 
