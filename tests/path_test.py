@@ -143,3 +143,49 @@ def test_bad_paths_are_refused_by_name(tmp_path):
         load("uniform", ["environment.friction=0.3"])
     with pytest.raises(ScenarioError, match=r"path: PathParams\.speed must be > 0"):
         load("ur-wipe", ["path.speed=-1.0"])
+
+
+def test_the_cosine_profile_is_the_papers_trajectory_on_each_segment():
+    """profile = "cosine": s(t) = s0 + L (1 - cos(pi t / T)) / 2 with T = pi L / (2 speed)
+    on each segment, at rest at each waypoint, its peak speed the path's speed."""
+    p = PathParams(waypoints=L_PATH, speed=0.02, profile="cosine")
+    motion, s = profile(p)
+    assert motion.done and s[-1] == pytest.approx(0.15, abs=1e-15)
+    T1, T2 = math.pi * 0.1 / (2 * 0.02), math.pi * 0.05 / (2 * 0.02)
+    n1, n2 = math.ceil(T1 / DT), math.ceil(T2 / DT)
+    assert len(s) == n1 + n2 + 1
+    t1 = np.arange(n1 + 1) * DT
+    np.testing.assert_allclose(
+        s[: n1 + 1][:-1], (0.05 * (1 - np.cos(np.pi * t1 / T1)))[:-1], atol=1e-12
+    )
+    t2 = np.arange(1, n2 + 1) * DT
+    np.testing.assert_allclose(
+        s[n1 + 1 : -1], (0.1 + 0.025 * (1 - np.cos(np.pi * t2 / T2)))[:-1], atol=1e-12
+    )
+    v = np.diff(s) / DT
+    assert v.max() == pytest.approx(0.02, rel=1e-4)
+    assert abs(v[n1 - 1]) < 1e-4 and abs(v[n1]) < 1e-4  # at rest at the corner
+
+
+def test_the_cosine_profile_slows_with_the_feed_and_halts_within_the_limits():
+    p = PathParams(waypoints=L_PATH, speed=0.02, accel=0.1, jerk=2.0, profile="cosine")
+    full, s_full = profile(p)
+    half, s_half = profile(p, speed=0.01)  # a feed of 1/2: the phase at half its rate
+    assert len(s_half) - 1 == pytest.approx(2 * (len(s_full) - 1), abs=2)
+    motion = Motion(Path(L_PATH), p, DT)
+    for _ in range(2000):
+        motion.step(0.02)
+    v0 = motion.v
+    assert 0.01 < v0 < 0.02
+    s = [motion.s]
+    while not motion.done:
+        s.append(motion.halt())
+    v = np.diff(s) / DT
+    assert motion.v == pytest.approx(0.0, abs=1e-12) and motion.s < 0.1  # stopped, mid-path
+    assert abs(v[-1]) < 1e-6
+    assert np.abs(np.diff(v) / DT).max() <= 0.1 * (1 + 1e-3)  # braked within accel
+
+
+def test_an_unknown_profile_is_refused():
+    with pytest.raises(ValueError, match="profile must be 'jerk' or 'cosine'"):
+        PathParams(waypoints=L_PATH, profile="linear")

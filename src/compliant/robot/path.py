@@ -6,12 +6,17 @@ along a polyline of waypoints in the tangent plane (the task frame's x and y, fr
 contact point) while the force loop holds the normal force.
 
 - **Motion**: the path length done, ``s``, follows a jerk-limited profile from waypoint
-  to waypoint (``ruckig``, one degree of freedom: speed, acceleration and jerk bounded,
-  each waypoint reached at rest, recomputed every period), so that a robot's motion
-  generator is never handed a step in velocity or acceleration, nor a corner at speed.
+  to waypoint (``profile = "jerk"``: ``ruckig``, one degree of freedom: speed,
+  acceleration and jerk bounded, each waypoint reached at rest, recomputed every period),
+  so that a robot's motion generator is never handed a step in velocity or acceleration,
+  nor a corner at speed; or the paper's cosine profile (``profile = "cosine"``, its
+  Section 6 trajectory ``s0 + L (1 - cos(pi t / T)) / 2`` on each segment of length
+  ``L``, at rest at each end, its peak speed ``speed``: ``T = pi L / (2 speed)``; its
+  acceleration steps to ``speed^2 pi / (2 L)`` at each end, its jerk unbounded there).
 - **Start**: when the force has been within ``settle_band`` of its setpoint (a fraction
   of it) for ``settle_time`` seconds in a row, the setpoint's rise over.
-- **Feed-rate override**: the speed limit is ``speed`` times the feed, which falls
+- **Feed-rate override**: the speed limit (on the cosine profile: the rate its phase
+  advances at) is ``speed`` times the feed, which falls
   linearly from 1 to ``min_feed`` as the force error grows from ``settle_band`` to
   ``slow_band`` of the setpoint: a transition onto a stiffer material is not taken at full
   speed; never below ``min_feed``, so the tool never stalls on the path.
@@ -44,7 +49,8 @@ class PathParams:
     (m/s^2), ``jerk`` (m/s^3); the start (``settle_band``, a fraction of the setpoint,
     for ``settle_time`` s); the override (``slow_band``, a fraction of the setpoint, and
     ``min_feed``, a fraction of ``speed``); ``max_lateral`` (m); ``dwell`` (s): the force
-    held at the path's end before the retraction."""
+    held at the path's end before the retraction; ``profile``: ``"jerk"`` or ``"cosine"``
+    (module docstring)."""
 
     waypoints: tuple[tuple[float, float], ...]
     speed: float = 0.02
@@ -56,8 +62,11 @@ class PathParams:
     min_feed: float = 0.2
     max_lateral: float = 0.002
     dwell: float = 1.0
+    profile: str = "jerk"
 
     def __post_init__(self) -> None:
+        if self.profile not in ("jerk", "cosine"):
+            raise ValueError(f"PathParams.profile must be 'jerk' or 'cosine', got {self.profile!r}")
         check_params(
             self,
             positive=(
@@ -123,9 +132,10 @@ def feed(error: float, F_r: float, p: PathParams) -> float:
 
 
 class Motion:
-    """The path length done, ``s``, on jerk-limited profiles from waypoint to waypoint, each
-    reached at rest (a corner is never taken at speed), the speed limit set every period
-    (:meth:`step`); ``done`` once it rests at the path's end."""
+    """The path length done, ``s``, on jerk-limited (or cosine) profiles from waypoint to
+    waypoint, each reached at rest (a corner is never taken at speed), the speed limit set
+    every period (:meth:`step`); ``done`` once it rests at the path's end. A halt brakes
+    either within ``accel`` and ``jerk``."""
 
     def __init__(self, path: Path, p: PathParams, dt: float) -> None:
         from ruckig import InputParameter, OutputParameter, Ruckig
@@ -140,6 +150,29 @@ class Motion:
         i.max_acceleration, i.max_jerk = [p.accel], [p.jerk]
         self.s, self.v, self.done = 0.0, 0.0, False
         self.halted = False
+        self.dt = dt
+        self._start, self._phase = 0.0, 0.0  # the cosine segment's start (m) and phase
+
+    def _cosine(self, speed: float) -> float:
+        """One period of the cosine profile (module docstring), its phase advanced at
+        ``speed / p.speed`` of its rate."""
+        end = self._ends[0]
+        L = end - self._start
+        rate = 2.0 * self.p.speed / (math.pi * L) * (speed / self.p.speed)  # dphase/dt, 1/s
+        self._phase = min(self._phase + rate * self.dt, 1.0)
+        theta = math.pi * self._phase
+        self.s = self._start + 0.5 * L * (1.0 - math.cos(theta))
+        self.v = 0.5 * L * math.pi * math.sin(theta) * rate
+        i = self._in  # the state a halt brakes from
+        i.current_position, i.current_velocity = [self.s], [self.v]
+        i.current_acceleration = [0.5 * L * math.pi**2 * math.cos(theta) * rate**2]
+        if self._phase >= 1.0:
+            self.s, self.v = end, 0.0
+            i.current_velocity, i.current_acceleration = [0.0], [0.0]
+            self._ends.pop(0)
+            self.done = not self._ends
+            self._start, self._phase = end, 0.0
+        return self.s
 
     def step(self, speed: float) -> float:
         """One period at the speed limit ``speed`` (m/s, > 0): the new ``s``."""
@@ -147,6 +180,8 @@ class Motion:
 
         if self.done:
             return self.s
+        if self.p.profile == "cosine" and not self.halted:
+            return self._cosine(speed)
         self._in.max_velocity = [speed]
         result = self._otg.update(self._in, self._out)
         if result not in (Result.Working, Result.Finished):
