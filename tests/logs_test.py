@@ -339,3 +339,34 @@ def test_the_foxglove_layout_names_topics_the_runs_have():
         published |= {topic for topic, _, messages in topics if messages}
     assert named <= published | {"/diagnostics"}, named - published
     assert {"/wrench", "/wrench/target", "/signal/k_e_hat", "/signal/k_p", "/pose"} <= named
+
+
+def test_the_packed_encoders_are_mcap_ros2_s_byte_for_byte():
+    """The struct-packed CDR of Float64, WrenchStamped and PoseStamped (any frame name's
+    length, the padding after it) equals mcap-ros2-support's dynamic encoder's."""
+    from compliant.report.ros2_log import Encoders
+
+    encoders = Encoders()
+    rng = np.random.default_rng(5)
+    for frame in ("", "t", "task", "world_frame", "a" * 8):
+        header = {"stamp": {"sec": 12, "nanosec": 345_678_901}, "frame_id": frame}
+        v = rng.normal(size=7).tolist()
+        messages = {
+            "std_msgs/msg/Float64": {"data": v[0]},
+            "geometry_msgs/msg/WrenchStamped": {
+                "header": header,
+                "wrench": {
+                    "force": dict(zip("xyz", v[:3], strict=True)),
+                    "torque": dict(zip("xyz", v[3:6], strict=True)),
+                },
+            },
+            "geometry_msgs/msg/PoseStamped": {
+                "header": header,
+                "pose": {
+                    "position": dict(zip("xyz", v[:3], strict=True)),
+                    "orientation": dict(zip("xyzw", v[3:], strict=True)),
+                },
+            },
+        }
+        for kind, message in messages.items():
+            assert encoders.encode(kind, message) == encoders.dynamic(kind, message), (kind, frame)

@@ -169,8 +169,8 @@ def test_the_cosine_profile_is_the_papers_trajectory_on_each_segment():
 
 def test_the_cosine_profile_slows_with_the_feed_and_halts_within_the_limits():
     p = PathParams(waypoints=L_PATH, speed=0.02, accel=0.1, jerk=2.0, profile="cosine")
-    full, s_full = profile(p)
-    half, s_half = profile(p, speed=0.01)  # a feed of 1/2: the phase at half its rate
+    _, s_full = profile(p)
+    _, s_half = profile(p, speed=0.01)  # a feed of 1/2: the phase at half its rate
     assert len(s_half) - 1 == pytest.approx(2 * (len(s_full) - 1), abs=2)
     motion = Motion(Path(L_PATH), p, DT)
     for _ in range(2000):

@@ -20,7 +20,7 @@ from typing import Any
 import numpy as np
 
 from ..sim import Result
-from .ros2_log import ros2_messages
+from .ros2_log import Encoders, ros2_messages
 from .streaming import Batched
 
 __all__ = ["HOST", "Stream", "serve_run"]
@@ -33,28 +33,19 @@ class _Channels:
     """One foxglove channel per ROS 2 topic, with its message definition and encoder."""
 
     def __init__(self) -> None:
-        from rosbags.typesys import Stores, get_typestore
-
-        self._store = get_typestore(Stores.ROS2_HUMBLE)
-        self._encoders: dict[str, Any] = {}
+        self._encoders = Encoders()
         self.channels: dict[str, Any] = {}
 
     def encode(self, topic: str, kind: str, message: dict[str, Any]) -> bytes:
-        """``message`` in CDR (mcap-ros2-support's encoder of ``kind``), its channel made
-        on first use."""
+        """``message`` in CDR (:class:`compliant.report.ros2_log.Encoders`), its channel
+        made on first use."""
         import foxglove
 
-        if kind not in self._encoders:
-            # mcap_ros2's own encoder (its writer's), from the definition rosbags generates
-            from mcap_ros2._dynamic import serialize_dynamic
-
-            text = self._store.generate_msgdef(kind, 2)[0]
-            self._encoders[kind] = (text, serialize_dynamic(kind, text)[kind])
-        text, encoder = self._encoders[kind]
         if topic not in self.channels:
+            text = self._encoders.definition(kind)
             schema = foxglove.Schema(name=kind, encoding="ros2msg", data=text.encode())
             self.channels[topic] = foxglove.Channel(topic, schema=schema, message_encoding="cdr")
-        return bytes(encoder(message))
+        return self._encoders.encode(kind, message)
 
     def encoded(self, result: Result) -> dict[str, list[tuple[int, bytes]]]:
         """Each topic's messages of ``result``, encoded, with their times (ns)."""
