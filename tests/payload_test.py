@@ -243,3 +243,22 @@ def test_identify_load_with_a_robot_that_stops_answering_holds_and_says_so():
     with pytest.raises(RobotError, match="lost its connection"):
         identify_load(robot, LoadMotion(), G)
     assert robot.stopped == 1
+
+
+def test_identify_load_on_a_robot_that_fails_says_so_in_one_line(tmp_path, monkeypatch):
+    from click.testing import CliRunner
+
+    import compliant.robot.payload as payload
+    from compliant.cli import cli
+    from compliant.robot.loop import RobotError
+
+    def failing(robot, motion, gravity):
+        raise RobotError("no data from the controller for 0.1 s")
+
+    monkeypatch.setattr(payload, "identify_load", failing)
+    command = ["robot", "identify-load", "ur-press", "--robot", "arm", "--out", str(tmp_path)]
+    done = CliRunner().invoke(cli, command)
+    assert done.exit_code == 1, done.output
+    assert "identify-load: the robot failed: no data from the controller" in done.output
+    assert done.exception is None or isinstance(done.exception, SystemExit)
+    assert not (tmp_path / "load.json").exists()

@@ -451,6 +451,7 @@ def _identify_load(loaded: Any, kind: str, host: str, out: Path, realtime: str |
     import numpy as np
 
     from .report.outputs import claim
+    from .robot.loop import RobotError
     from .robot.payload import LoadMotion, identify_load
 
     claim(out, "load", now=False)
@@ -458,7 +459,14 @@ def _identify_load(loaded: Any, kind: str, host: str, out: Path, realtime: str |
         realtime = "ignore" if host in ("127.0.0.1", "localhost") else "enforce"
     robot = _robot(kind, host, realtime, False, loaded)
     motion = LoadMotion()
-    found = identify_load(robot, motion, np.array(loaded.robot.gravity))
+    try:
+        found = identify_load(robot, motion, np.array(loaded.robot.gravity))
+    except RobotError as exc:
+        click.echo(f"identify-load: the robot failed: {exc} (nothing written)", err=True)
+        sys.exit(1)
+    except KeyboardInterrupt:
+        click.echo("identify-load: interrupted, the tool held where it was (nothing written)")
+        sys.exit(1)
     p, fig = found.payload, found.figures
     folder = claim(out, "load")
     p.save(folder / "load.json", fit=fig, check_force_max_N=found.check_force_max)
