@@ -19,6 +19,7 @@ __all__ = [
     "NonFiniteOutputError",
     "as_number",
     "check_params",
+    "cross3",
     "finite_output",
     "force_error",
     "namespace",
@@ -39,6 +40,14 @@ class NonFiniteInputError(NonFiniteError):
 
 class NonFiniteOutputError(NonFiniteError):
     """A law's output is not finite: its inputs or gains are beyond its range."""
+
+
+def cross3(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """``a x b`` of two 3-vectors (``np.cross`` costs some 20 us on them: per sample, that
+    is a robot period's share)."""
+    return np.array(
+        [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+    )
 
 
 def traced(value: Any) -> bool:

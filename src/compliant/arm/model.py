@@ -12,6 +12,7 @@ from importlib import resources
 import mujoco
 import numpy as np
 
+from .._numeric import cross3
 from .kinematics import InverseKinematics
 from .params import ArmParams
 from .units import IN, LBF
@@ -160,9 +161,9 @@ class Arm:
         R = d.site_xmat[self.ft].reshape(3, 3)
         at = d.site_xpos[self.ft]
         f = -(R @ d.sensordata[:3] - self.tool_weight)
-        held = np.cross(d.xipos[self.tool] - at, -self.tool_weight)  # the tool's weight
+        held = cross3(d.xipos[self.tool] - at, -self.tool_weight)  # the tool's weight
         moment = -(R @ d.sensordata[3:6] + held)
-        return np.concatenate([f, moment + np.cross(at - d.site_xpos[self.tip], f)])
+        return np.concatenate([f, moment + cross3(at - d.site_xpos[self.tip], f)])
 
     def servo(self, q_d: np.ndarray, qd_d: np.ndarray) -> None:
         """Computed-torque joint servo with gravity, bias and viscous-friction compensation.

@@ -45,6 +45,7 @@ from typing import Any
 
 import numpy as np
 
+from .._numeric import cross3
 from ..models.environment import strips_at
 from .realtime import paced
 
@@ -55,12 +56,6 @@ TCP_OFFSET = 0.1034  # m: the FR3 hand's tool centre point beyond the hand frame
 RESTART_SECONDS = 0.5  # s out of contact after which a contact is a new press
 STICK_SPEED = 1e-3  # m/s: below this tangent speed, friction is proportional to it
 LOAD_STEPS = 4  # physics steps (ms) a [tool] load's wrench is averaged over
-
-
-def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:  # np.cross costs ~20 µs on 3-vectors
-    return np.array(
-        [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
-    )
 
 
 class Surface:
@@ -121,7 +116,7 @@ class Surface:
         self.left = self.time  # the last time in contact
         v = np.zeros(6)
         mujoco.mj_objectVelocity(m, d, mujoco.mjtObj.mjOBJ_BODY, h, v, 0)  # [angular, linear]
-        velocity = v[3:] + _cross(v[:3], tcp - d.xpos[h])
+        velocity = v[3:] + cross3(v[:3], tcp - d.xpos[h])
         rate = float(self.direction @ velocity)
         push = max(self.stiffness(tcp) * depth + (self.c_e * rate if rate > 0 else 0.0), 0.0)
         self.force = -push * self.direction
@@ -130,7 +125,7 @@ class Surface:
             speed = float(np.sqrt(slide @ slide))
             self.force = self.force - self.friction * push * slide / max(speed, STICK_SPEED)
         d.xfrc_applied[h, :3] = self.force
-        d.xfrc_applied[h, 3:] = _cross(tcp - d.xipos[h], self.force)  # about the COM
+        d.xfrc_applied[h, 3:] = cross3(tcp - d.xipos[h], self.force)  # about the COM
 
 
 class Load:

@@ -34,6 +34,8 @@ from typing import Any
 import numpy as np
 from scipy.spatial.transform import Rotation
 
+from .._numeric import cross3
+
 __all__ = ["Identification", "LoadMotion", "Payload", "fit", "identify_load", "skew"]
 
 #: The largest condition number of (P3) or (P4) a fit is trusted with.
@@ -60,7 +62,7 @@ class Payload:
         """The load's wrench at orientation ``R`` (tool to base), base frame: (P1) and (P2)
         without the bias (the loop tares the bias itself)."""
         f = -self.mass * np.asarray(self.gravity)
-        return np.concatenate([f, np.cross(R @ np.asarray(self.com), f)])
+        return np.concatenate([f, cross3(R @ np.asarray(self.com), f)])
 
     def reading(self, R: np.ndarray) -> np.ndarray:
         """What the sensor reads at rest at orientation ``R``, base frame: (P1), (P2)."""
