@@ -110,7 +110,7 @@ def _quaternion(R: np.ndarray) -> dict[str, float]:
     return {"x": float(x), "y": float(y), "z": float(z), "w": float(w)}
 
 
-def _task_frame(result: Result, scenario: dict[str, Any] | None) -> tuple[str, np.ndarray]:
+def _task_frame(result: Result) -> tuple[str, np.ndarray]:
     """The parent of ``task`` and the rotation from it."""
     frame = result.meta.get("task_frame")
     if frame is not None:
@@ -121,7 +121,7 @@ def _task_frame(result: Result, scenario: dict[str, Any] | None) -> tuple[str, n
 
 
 def ros2_messages(
-    result: Result, scenario: dict[str, Any] | None = None
+    result: Result,
 ) -> tuple[list[tuple[str, str, list[tuple[int, dict[str, Any]]]]], dict[str, str]]:
     """``[(topic, type, [(ns, message), ...]), ...]`` of ``result`` (module docstring),
     and each topic's or signal's SI unit."""
@@ -149,7 +149,7 @@ def ros2_messages(
     if target is not None:
         topics.append(("/wrench/target", "geometry_msgs/msg/WrenchStamped", wrench(c[target])))
         unit_of["/wrench/target"] = f"{force_unit} ({target})"
-    parent, R_task = _task_frame(result, scenario)
+    parent, R_task = _task_frame(result)
     tangent = "s" in c and "d_lat" not in c  # the arm's tangent track (a path's s is a length)
     orientation = [_quaternion(np.eye(3))] * n
     if "q_w" in c:
@@ -309,7 +309,7 @@ def write_ros2_mcap(
     from .mcap_log import add_run_metadata
 
     path = Path(path)
-    topics, unit_of = ros2_messages(result, scenario)
+    topics, unit_of = ros2_messages(result)
     encoders = Encoders()
     with open(path, "wb") as f:
         writer = Writer(f)
