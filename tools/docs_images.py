@@ -3,7 +3,7 @@
 ``python tools/docs_images.py`` runs the commands (in a temporary folder) and copies
 their figures into docs/img; ``tests/docs_images_test.py`` runs them again and checks
 that docs/img holds what they make. ``--slow`` adds the campaign figures (a minute and
-more on two cores), the uniform law on the arm (its runs are golden outputs already) and
+more each on two cores), the uniform law on the arm (its runs are golden outputs already) and
 the robot comparison and the wipes (simulated robots served in real time: the extras
 ``franka-sim`` and ``ur-sim``).
 """
@@ -51,6 +51,7 @@ COMMANDS: dict[str, list[str] | None] = {
     ],
     "uniformity": ["campaign", "paper-uniformity", "--workers", "2", "--out", "{out}"],
     "uniform-5": ["campaign", "uniformity-5-decades", "--workers", "2", "--out", "{out}"],
+    "impact": ["campaign", "impact-null-space", "--workers", "2", "--out", "{out}"],
     "uniform": ["run", "uniform", "--out", "{out}"],
     "uniform-arm": ["run", "uniform-arm", "--out", "{out}"],
     "robot": [
@@ -99,6 +100,7 @@ IMAGES = {
     "uniformity-stability.png": ("uniformity", "stability.png"),
     "uniform-5-decades-metrics.png": ("uniform-5", "metrics.png"),
     "uniform-5-decades-stability.png": ("uniform-5", "stability.png"),
+    "impact-null-space-metrics.png": ("impact", "metrics.png"),
     "uniform.png": ("uniform", "figure.png"),
     "uniform-arm-10.png": ("uniform-arm", "figure-k_en=10.png"),
     "uniform-arm-10000.png": ("uniform-arm", "figure-k_en=10000.png"),
@@ -107,7 +109,16 @@ IMAGES = {
     "franka-wipe.png": ("franka-wipe", "wipe.png"),
     "ur-wipe.png": ("ur-wipe", "wipe.png"),
 }
-SLOW = {"uniformity", "uniform-5", "uniform-arm", "robot", "wipe-arm", "franka-wipe", "ur-wipe"}
+SLOW = {
+    "uniformity",
+    "uniform-5",
+    "impact",
+    "uniform-arm",
+    "robot",
+    "wipe-arm",
+    "franka-wipe",
+    "ur-wipe",
+}
 
 
 def served(kind: str, scenario: str, out: Path) -> None:

@@ -5,13 +5,19 @@
 previous solution (one iteration per control period tracks a smooth target: the error
 left is second order in the target's motion over a period). The null-space term pulls
 the posture (the elbow's swivel about the shoulder-wrist line, for this arm) toward
-``q_rest`` without moving the tool.
+``q_rest`` without moving the tool; with a :class:`compliant.arm.redundancy.NullSpaceTask`
+``k_n (q_rest - q)`` is ``k_n`` times that task's descent direction instead.
 """
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import mujoco
 import numpy as np
+
+if TYPE_CHECKING:
+    from .redundancy import NullSpaceTask
 
 __all__ = ["InverseKinematics"]
 
@@ -20,13 +26,20 @@ class InverseKinematics:
     """IK of one site of a MuJoCo model, on its own ``MjData`` (the simulation's is untouched)."""
 
     def __init__(
-        self, model: mujoco.MjModel, site: str, *, damping: float = 1e-3, null_gain: float = 0.002
+        self,
+        model: mujoco.MjModel,
+        site: str,
+        *,
+        damping: float = 1e-3,
+        null_gain: float = 0.002,
+        task: NullSpaceTask | None = None,
     ) -> None:
         self.model = model
         self.data = mujoco.MjData(model)
         self.site = model.site(site).id
         self.damping2 = damping * damping
         self.null_gain = null_gain
+        self.task = None if task is None or task.posture_only else task
         self.lower = model.jnt_range[:, 0].copy()
         self.upper = model.jnt_range[:, 1].copy()
         self._jac = np.zeros((6, model.nv))
@@ -74,7 +87,10 @@ class InverseKinematics:
             JJt = self._JJt
             np.matmul(jac, jac.T, out=JJt)
             JJt.flat[::7] += self.damping2
-            null = k_null * (q_rest - q)
+            if self.task is None:
+                null = k_null * (q_rest - q)
+            else:
+                null = k_null * self.task.direction(q, q_rest, jac)
             mujoco.mju_cholFactor(JJt, 0.0)  # SPD: J J^T + lambda^2 I
             mujoco.mju_cholSolve(self._y, JJt, self._err - jac @ null)
             q += jac.T @ self._y + null

@@ -33,7 +33,7 @@ from ..sim.loop import (
     run_info,
 )
 from .model import Arm
-from .units import IN
+from .units import IN, LBF
 
 __all__ = ["simulate_arm"]
 
@@ -94,6 +94,8 @@ def simulate_arm(
     rows, logged, torques, attitude = [], [], [], []
     extras: list[dict[str, Any]] = []
     carrier = _carrier(arm, probe)
+    margin = arm.null_task.w_f > 0  # the force-margin task is told the force pressed with
+    m_n = None  # the effective mass along the normal at first contact (R1)
     if probe is not None:
         probe.reset()
     k = 0
@@ -114,6 +116,8 @@ def simulate_arm(
                 if probe is None:
                     F = surface.force(float(pos[1]), float(vel[1]), k_e)
                     arm.apply_tip_force((0.0, -F, 0.0))
+                    if m_n is None and F > 0:
+                        m_n = arm.null_task.effective_mass(d.qpos)
                 if j == 0:
                     if probe is None:
                         F_task = -arm.measured_force()  # compressive force, task (world) axes
@@ -125,6 +129,8 @@ def simulate_arm(
                         F_task = np.array([0.0, F, 0.0])
                         F_meas = F
                         extras.append(record)
+                    if margin:
+                        arm.null_task.force = max(F_meas, 0.0) * LBF
                     F_r_task[1] = F_r_list[k]
                     X_r[:] = s_r_list[k], y_r_list[k], z0
                     V[1] = vel[1]
@@ -188,6 +194,8 @@ def simulate_arm(
         "plant": "arm",
         "torque_limits": arm.torque_limit.tolist(),
         "peak_torque_ratio": float(np.max(np.abs(tau) / arm.torque_limit)),
+        "null_space": arm.params.null_space,
+        "effective_mass": arm.null_task.effective_mass(d.qpos) if m_n is None else m_n,
     }
     return Result(columns, {**info, **(meta or {})})
 

@@ -15,6 +15,7 @@ import numpy as np
 from .._numeric import cross3
 from .kinematics import InverseKinematics
 from .params import ArmParams
+from .redundancy import NullSpaceTask, null_weights
 from .units import IN, LBF
 
 __all__ = ["Arm", "ArmParams"]
@@ -52,7 +53,17 @@ class Arm:
         self.torque_limit = self.gear * m.actuator_ctrlrange[:, 1]
         self.tool_weight = -m.body_mass[self.tool] * m.opt.gravity  # N: what holds the tool
         self.kp, self.kd = params.omega**2, 2.0 * params.zeta * params.omega
-        self.ik = InverseKinematics(m, "tip", damping=params.ik_damping, null_gain=params.null_gain)
+        self.null_task = NullSpaceTask(
+            m,
+            self.tip,
+            null_weights(params.null_space, params.null_weights),
+            np.array([0.0, 1.0, 0.0]),  # the normal: +y
+            self.torque_limit,
+            params.ik_damping,
+        )
+        self.ik = InverseKinematics(
+            m, "tip", damping=params.ik_damping, null_gain=params.null_gain, task=self.null_task
+        )
         self.posture = np.array(params.posture)
         self.rotation = np.array(
             [[1.0, 0.0, 0.0], [0.0, 0.0, 1.0], [0.0, -1.0, 0.0]]

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import Literal
 
 from .._numeric import check_params
 
@@ -26,7 +27,12 @@ class ArmParams:
     followed at that speed rather than saturating the drives);
     ``physics_dt``: MuJoCo's step (the control period must be a whole multiple of it);
     ``z0``: height of the tool tip, held during the task; ``ik_damping``, ``null_gain``:
-    damped least squares; ``posture``: the null-space rest posture (rad).
+    damped least squares; ``posture``: the null-space rest posture (rad);
+    ``null_space``: what the elbow's swivel serves (:mod:`compliant.arm.redundancy`, (R2)):
+    ``"posture"`` (toward ``posture``), ``"min-impact"`` (the least effective mass along
+    the normal, (R1)), ``"force-margin"`` (joint torques away from their limits and the
+    tip away from a singularity along the normal while pressing), or ``"weighted"``:
+    ``null_weights``, the weights ``(w_p, w_i, w_f)`` of the three.
     """
 
     omega: float = 250.0
@@ -39,6 +45,8 @@ class ArmParams:
     ik_damping: float = 1e-3
     null_gain: float = 0.002
     posture: tuple[float, float, float, float, float, float, float] = field(default=REST_POSTURE)
+    null_space: Literal["posture", "min-impact", "force-margin", "weighted"] = "posture"
+    null_weights: tuple[float, float, float] = (1.0, 0.0, 0.0)
 
     def __post_init__(self) -> None:
         check_params(
@@ -50,3 +58,10 @@ class ArmParams:
             raise ValueError("ArmParams.normal_a and normal_b must both be > 0, or both 0")
         if len(self.posture) != 7 or not all(math.isfinite(v) for v in self.posture):
             raise ValueError(f"ArmParams.posture must be 7 finite angles, got {self.posture!r}")
+        if self.null_space not in ("posture", "min-impact", "force-margin", "weighted"):
+            raise ValueError(f"ArmParams.null_space: no null-space task {self.null_space!r}")
+        w = self.null_weights
+        if not all(math.isfinite(v) and v >= 0 for v in w) or not any(w):
+            raise ValueError(
+                f"ArmParams.null_weights must be 3 finite weights >= 0, not all 0, got {w!r}"
+            )

@@ -108,30 +108,43 @@ def plot_metrics(
     units: str = "in, s, lbf",
     others: tuple[str, ...] = (),
 ) -> Path:
-    """Settling time, overshoot, steady-state error and IAE against ``axis`` (log scale);
-    unstable runs are left out of the curves."""
+    """Settling time, overshoot, steady-state error and IAE against ``axis`` (log scale),
+    unstable runs left out of the curves; or, for arm runs, the peak force, settling time,
+    peak joint torque and ripple of the runs that settle (a first contact's peak is far
+    above the 10 times the target that the stability criterion allows)."""
     series = _series(results, others, units)
     fig, axes = plt.subplots(2, 2, figsize=(10.0, 7.0), sharex=True)
-    panels = (
+    panels: tuple[tuple[str, str], ...] = (
         ("settling_time", "2% settling time (s)"),
         ("overshoot", "overshoot (%)"),
         ("steady_state_error", axis_label("steady-state error", "{F}", units)),
         ("iae", axis_label("IAE", "{F} s", units)),
     )
+    if "peak_torque_ratio" in results:
+        panels = (
+            ("peak_force", axis_label("peak force", "{F}", units)),
+            ("settling_time", "2% settling time (s)"),
+            ("peak_torque_ratio", "peak joint torque (fraction of its limit)"),
+            ("ripple", axis_label("ripple, last 20% (peak-to-peak)", "{F}", units)),
+        )
+    arm = "peak_torque_ratio" in results
     for (name, ylabel), ax in zip(panels, axes.flat, strict=True):
         for label, c, s, group in series:
             g = group.sort_values(axis)
-            y = np.where(g["stable"], g[name], np.nan)
+            kept = np.isfinite(g["settling_time"]) if arm else g["stable"]
+            y = np.where(kept, g[name], np.nan)
             ax.plot(*_thinned(g[axis].to_numpy(), y), _STYLES[s % 4], color=f"C{c}", label=label)
         if _logarithmic(results[axis]):
             ax.set_xscale("log")
+        if name == "peak_force":
+            ax.set_yscale("log")
         ax.set_ylabel(ylabel)
         ax.grid(True, which="both", alpha=0.3)
     for ax in axes[-1]:
         ax.set_xlabel(quantity(axis, units))
     handles, labels = axes[0, 0].get_legend_handles_labels()
     fig.legend(handles, labels, loc="lower center", ncol=3, fontsize=8, frameon=False)
-    fig.suptitle(f"{title}: metrics of the stable runs", fontsize=10)
+    fig.suptitle(f"{title}: metrics of the {'settled' if arm else 'stable'} runs", fontsize=10)
     more = max(0, -(-len(series) // 3) - 2)  # legend rows beyond two
     fig.set_figheight(7.0 + 0.18 * more)
     fig.tight_layout(rect=(0, (0.49 + 0.25 * more) / (7.0 + 0.18 * more), 1, 1))

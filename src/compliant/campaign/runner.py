@@ -94,14 +94,15 @@ def _scenario(base: Scenario, campaign: Campaign, run: dict[str, Any]) -> Scenar
 
 
 def compiled(scenario: Scenario) -> bool:
-    """Whether the compiled engine runs ``scenario``: one-axis, in contact, supervised or
-    not, its injected faults (if any) known before the run
-    (:attr:`compliant.models.FaultParams.planned`). The others run one by one in the
-    scalar loops (the arm one run per chunk, so that Dask spreads them), slowly but with
-    the same metrics."""
+    """Whether the compiled engine runs ``scenario``: one-axis, in contact (no approach:
+    its reference is a step), supervised or not, its injected faults (if any) known
+    before the run (:attr:`compliant.models.FaultParams.planned`). The others run one by
+    one in the scalar loops (the arm one run per chunk, so that Dask spreads them),
+    slowly but with the same metrics."""
     faults = scenario.faults
     planned = not faults.active or (faults.planned and scenario.supervisor is not None)
-    return scenario.axis is not None and scenario.proximity is None and planned
+    stepped = not np.any(np.asarray(scenario.reference.approach_speed) > 0)
+    return scenario.axis is not None and scenario.proximity is None and planned and stepped
 
 
 def stacked(scenarios: list[Scenario]) -> Scenario:
@@ -225,11 +226,27 @@ def _run_one_by_one(campaign: Campaign, runs: pd.DataFrame) -> pd.DataFrame:
             continue
         c = result.columns
         row = {**r, **metrics(c["t"], c["F"], c["F_target"], contact=contact)}
+        if scenario.arm is not None:
+            row.update(arm_metrics(c, result.meta))
         for gain in result.meta.get("adapted_gains", []):
             row[f"final_{gain}"] = float(c[gain][-1])
         row["faults"] = len(result.meta.get("faults", []))
         rows.append(row)
     return pd.DataFrame(rows)
+
+
+def arm_metrics(columns: dict[str, np.ndarray], meta: dict[str, Any]) -> dict[str, float]:
+    """What an arm run adds to its metrics: the joints' peak torque (a fraction of their
+    limits), the effective mass along the normal at first contact (kg,
+    :mod:`compliant.arm.redundancy`) and the force's ripple, the peak-to-peak of
+    ``F - F_target`` over the last 20 % (force units; the joints' dry friction's, in
+    steady contact)."""
+    error = columns["F"] - columns["F_target"]
+    return {
+        "peak_torque_ratio": float(meta["peak_torque_ratio"]),
+        "effective_mass": float(meta["effective_mass"]),
+        "ripple": float(np.ptp(error[int(0.8 * len(error)) :])),
+    }
 
 
 IDENTITY_KEY = b"compliant.chunk"

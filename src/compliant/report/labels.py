@@ -43,6 +43,7 @@ _KEYS = {
     "sensor.noise_std": ("sensor noise (std)", "{F}"),
     "sensor.delay": ("sensor delay", "samples"),
     "dt": ("control period", "s"),
+    "reference.approach_speed": ("approach speed", "{L}/s"),
 }
 
 

@@ -28,7 +28,7 @@ from ..models import (
     WorldModelProbe,
 )
 from ..sim import Result, SimulationDivergedError, simulate
-from ..sim.schedule import setpoint_at, tangent_at
+from ..sim.schedule import approach_at, setpoint_at, tangent_at
 from .schema import Scenario, ScenarioError, load, with_values
 from .source import builtin_names
 
@@ -81,7 +81,9 @@ def signals(scenario: Scenario) -> dict[str, np.ndarray]:
     ref = scenario.reference
     out = {
         "t": t,
-        "x_r": np.full_like(t, ref.x_r),
+        "x_r": approach_at(
+            t, scenario.surface.x_e if ref.x0 is None else ref.x0, ref.x_r, ref.approach_speed
+        ),
         "s": tangent_at(t, ref.s0, ref.s_travel, ref.s_duration),
     }
     if scenario.setpoint is not None:

@@ -56,7 +56,9 @@ class Reference:
     """Reference position along the surface normal and tangent trajectory (Section 6).
 
     The normal reference ``x_r`` (in, or m) is applied as a step at ``t = 0`` from rest
-    at ``x0`` (default: on the surface). The tangent position (in, or m) follows
+    at ``x0`` (default: on the surface) or, with ``approach_speed`` (in/s, or m/s) > 0,
+    reached from ``x0`` at that speed (an approach that meets the surface at it). The
+    tangent position (in, or m) follows
     ``s(t) = s0 + s_travel (1 - cos(pi t / s_duration)) / 2`` (the paper's
     ``x_r = x_i - 2.5 (1 - cos(pi t/5))`` is ``s_travel = -5``, ``s_duration = 5``).
     """
@@ -66,9 +68,10 @@ class Reference:
     s0: float = 0.0
     s_travel: float = 0.0
     s_duration: float = 1.0
+    approach_speed: float = 0.0
 
     def __post_init__(self) -> None:
-        check_params(self, positive=("s_duration",))
+        check_params(self, positive=("s_duration",), nonnegative=("approach_speed",))
         if self.x0 is not None and not np.all(np.isfinite(self.x0)):
             raise ValueError(f"Reference.x0 must be finite, got {self.x0!r}")
 

@@ -14,7 +14,7 @@ import numpy as np
 
 from .._numeric import namespace
 
-__all__ = ["Schedule", "setpoint_at", "tangent_at"]
+__all__ = ["Schedule", "approach_at", "setpoint_at", "tangent_at"]
 
 
 def tangent_at(t: Any, s0: Any, s_travel: Any, s_duration: Any) -> Any:
@@ -23,6 +23,14 @@ def tangent_at(t: Any, s0: Any, s_travel: Any, s_duration: Any) -> Any:
     xp = namespace(t, s0)
     phase = xp.minimum(t / s_duration, 1.0)
     return s0 + s_travel * (1.0 - xp.cos(np.pi * phase)) / 2.0
+
+
+def approach_at(t: np.ndarray, x0: float, x_r: float, speed: float) -> np.ndarray:
+    """The normal reference reaching ``x_r`` from ``x0`` at ``speed`` (in/s, or m/s; 0: a
+    step at ``t = 0``), then holding it."""
+    if speed <= 0 or x_r == x0:
+        return np.full_like(t, x_r)
+    return x0 + np.sign(x_r - x0) * np.minimum(speed * t, abs(x_r - x0))
 
 
 def setpoint_at(t: Any, F_r: Any, rise_time: Any) -> Any:
