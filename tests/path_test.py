@@ -9,7 +9,7 @@ import pytest
 
 from compliant.models import Surface, SurfaceParams
 from compliant.robot.params import RobotParams
-from compliant.robot.path import Motion, Path, PathParams, feed
+from compliant.robot.path import Motion, Path, PathParams, feed, raster
 from compliant.scenarios import ScenarioError, load
 
 DT = 0.001
@@ -189,3 +189,74 @@ def test_the_cosine_profile_slows_with_the_feed_and_halts_within_the_limits():
 def test_an_unknown_profile_is_refused():
     with pytest.raises(ValueError, match="profile must be 'jerk' or 'cosine'"):
         PathParams(waypoints=L_PATH, profile="linear")
+
+
+def test_an_arc_is_the_circle_through_its_waypoints():
+    """A quarter circle counterclockwise from (0, 0) to (0.1, 0.1): centre (0, 0.1),
+    radius 0.1 m, length pi/20, its midpoint at 45 degrees (closed forms)."""
+    path = Path(((0.0, 0.0), (0.1, 0.1)), (90.0,))
+    assert path.length == pytest.approx(0.1 * math.pi / 2)
+    assert path.radius == [pytest.approx(0.1)]
+    c = math.cos(math.pi / 4)
+    np.testing.assert_allclose(path.point(path.length / 2), [0.1 * c, 0.1 - 0.1 * c])
+    np.testing.assert_allclose(path.point(path.length), [0.1, 0.1], atol=1e-15)
+    assert path.lateral(np.array([0.0, 0.1])) == pytest.approx(0.1)  # the centre: R away
+    assert path.lateral(np.array([0.1 * c * 1.02, 0.1 - 0.1 * c * 1.02])) == pytest.approx(
+        0.002, rel=1e-6
+    )  # 2 % of R outside, at 45 degrees
+    assert path.lateral(np.array([0.0, -0.003])) == pytest.approx(0.003)  # before its start
+    clockwise = Path(((0.0, 0.0), (0.1, 0.1)), (-90.0,))  # the other side: centre (0.1, 0)
+    np.testing.assert_allclose(clockwise.point(clockwise.length / 2), [0.1 - 0.1 * c, 0.1 * c])
+    # more than a half circle: 270 degrees through the same chord, radius c_len / (2 sin 135)
+    big = Path(((0.0, 0.0), (0.1, 0.0)), (270.0,))
+    R = 0.1 / (2 * math.sin(math.radians(135)))
+    assert big.length == pytest.approx(R * 1.5 * math.pi)
+    assert min(big.lateral(big.point(x)) for x in np.linspace(0, big.length, 7)) < 1e-12
+
+
+def test_the_motion_runs_through_a_tangent_arc_and_rests_at_a_corner():
+    # a line, a tangent half circle back, then a corner (a right angle) into a line
+    points = ((0.0, 0.0), (0.05, 0.0), (0.05, 0.02), (0.05, 0.04))
+    path = Path(points, (0.0, 180.0, 0.0))
+    assert path.stops == [pytest.approx(0.05 + math.pi * 0.01), pytest.approx(path.length)]
+    p = PathParams(waypoints=points, turns=(0.0, 180.0, 0.0), speed=0.01)
+    motion = Motion(path, p, DT)
+    s = [0.0]
+    while not motion.done:
+        s.append(motion.step(p.speed))
+    s = np.array(s)
+    v = np.diff(s) / DT
+    into_arc = int(np.argmin(np.abs(s - 0.05)))
+    assert v[into_arc] == pytest.approx(0.01)  # at full speed into the arc
+    corner = int(np.argmin(np.abs(s - path.stops[0])))
+    assert np.abs(v[corner - 1 : corner + 1]).max() < 1e-3  # at rest at the corner
+    assert np.abs(np.diff(v) / DT).max() <= p.accel * (1 + 1e-3)
+
+
+def test_a_raster_is_its_passes_joined_by_half_circles():
+    points, turns = raster(0.1, 0.02, 3)
+    assert points == ((0.0, 0.0), (0.1, 0.0), (0.1, 0.02), (0.0, 0.02), (0.0, 0.04), (0.1, 0.04))
+    assert turns == (0.0, 180.0, 0.0, -180.0, 0.0)
+    p = PathParams(raster=(0.1, 0.02, 3), speed=0.01)
+    path = Path(p.waypoints, p.turns)
+    assert path.length == pytest.approx(3 * 0.1 + 2 * math.pi * 0.01)
+    assert path.stops == [pytest.approx(path.length)]  # no rest until the end
+    np.testing.assert_allclose(path.point(0.1 + math.pi * 0.005), [0.11, 0.01])  # the turn's apex
+    np.testing.assert_allclose(path.point(0.2 + math.pi * 0.015), [-0.01, 0.03])
+
+
+@pytest.mark.parametrize(
+    "kw, message",
+    [
+        (dict(waypoints=L_PATH, turns=(90.0,)), "one angle per segment"),
+        (dict(waypoints=L_PATH, turns=(0.0, 360.0)), "within"),
+        (dict(waypoints=((0.0, 0.0), (0.01, 0.0)), turns=(180.0,), speed=0.05), "centripetal"),
+        (dict(raster=(0.1, 0.02, 3), waypoints=L_PATH), "not both"),
+        (dict(raster=(0.1, 0.02)), r"\[length, pitch, passes\]"),
+        (dict(raster=(0.1, 0.0, 3)), "length and pitch must be > 0"),
+        (dict(raster=(0.1, 0.02, 2.5)), "whole number"),
+    ],
+)
+def test_bad_arcs_and_rasters_are_refused_by_name(kw, message):
+    with pytest.raises(ValueError, match=message):
+        PathParams(**kw)

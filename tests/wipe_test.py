@@ -189,3 +189,25 @@ def test_compliant_run_on_a_robot_scenario_runs_the_arm_model(tmp_path):
             text=True,
         )
         assert refused.returncode == 2 and said in refused.stderr, refused.stderr
+
+
+def test_a_raster_is_wiped_through_its_half_circles_without_a_rest():
+    """Two passes of 5 mm, 5 mm apart, joined by a half circle (radius 2.5 mm): the path's
+    length is the closed form's, the tool keeps within 1 mm of the arc and never rests
+    before the end (a corner would stop it)."""
+    scenario, _, r = wipe(
+        "wipe-arm",
+        "path.waypoints=[]",
+        "path.raster=[0.005, 0.005, 2]",
+        "path.speed=0.01",
+        "path.dwell=0.2",
+    )
+    m = r.meta
+    assert m["ending"] == "completed" and m["faults"] == []
+    assert m["path_length_m"] == pytest.approx(0.01 + np.pi * 0.0025)
+    assert m["path_done"] == 1.0 and m["d_lat_max"] <= 1e-3
+    c = r.columns
+    s = c["s"][c["phase"] == 2]
+    speed = np.diff(s) / scenario.dt
+    inside = (s[1:] > 0.001) & (s[1:] < m["path_length_m"] - 0.001)
+    assert speed[inside].min() > 0.2 * 0.01 * 0.9  # the feed's floor, never a rest
