@@ -1,5 +1,6 @@
-"""Benchmark: one compensator step, one paper-6.2 run against scipy's dlsim, and the
-real-time factor of paper-6.2-arm (MuJoCo, one core). The campaign engine has its own,
+"""Benchmark: one compensator step, one paper-6.2 run against scipy's dlsim, and
+paper-6.2-arm (MuJoCo, one core) against its model stepped bare, with the rest posture's
+null-space task and with min-impact's. The campaign engine has its own,
 ``bench_engine.py``.
 
 Run ``python benchmarks/bench_compliant.py``. Everything is measured side by side in one
@@ -20,7 +21,7 @@ import scipy.signal
 from compliant.control import ControlStage
 from compliant.control.registry import COMPENSATORS
 from compliant.report.figures import plot_run
-from compliant.scenarios import build_compensator, load, run, signals
+from compliant.scenarios import build_compensator, load, run, signals, with_values
 
 STEPPED = ("adaptive-pi", "pid", "lag-feedforward", "stability-beta", "adaptive-pid", "mrac")
 
@@ -87,11 +88,40 @@ def main() -> None:
     print(f"\nper control period in the run: {t_run / n * 1e6:.2f} µs")
     arm = load("paper-6.2-arm")
     t_arm = best(lambda: run(arm), number=1, repeat=3)
+    light = with_values(arm, {"arm.null_space": "min-impact"})
+    t_light = best(lambda: run(light), number=1, repeat=3)
+    t_bare, steps = bare_mj_step(arm)
     simulated = arm.duration
     print(
-        f"\npaper-6.2-arm ({simulated:g} s simulated, MuJoCo at {arm.arm.physics_dt * 1e3:g} ms): "
-        f"{t_arm:.3f} s wall, real-time factor {simulated / t_arm:.1f}"
+        f"\n| paper-6.2-arm, {simulated:g} s simulated, MuJoCo at "
+        f"{arm.arm.physics_dt * 1e3:g} ms | s wall | real-time factor | ratio to bare mj_step |"
+        "\n|---|---|---|---|"
     )
+    print(
+        f"| bare mj_step of its model, {steps} steps | {t_bare:.3f} | "
+        f"{simulated / t_bare:.1f} | 1.00 |"
+    )
+    for label, t in (("compliant run (posture)", t_arm), ("null_space = min-impact", t_light)):
+        print(f"| {label} | {t:.3f} | {simulated / t:.1f} | {t / t_bare:.1f} |")
+
+
+def bare_mj_step(scenario) -> tuple[float, int]:
+    """The arm's anchor: its MuJoCo model stepped bare from Python, as many physics steps as
+    the run takes, from the run's start (s, steps)."""
+    import mujoco
+
+    from compliant.arm import Arm
+
+    arm = Arm(scenario.arm, scenario.dt)
+    arm.start(np.array([scenario.reference.s0, scenario.surface.x_e, scenario.arm.z0]))
+    m, d = arm.model, arm.data
+    steps = round(scenario.duration / scenario.arm.physics_dt)
+
+    def stepped() -> None:
+        for _ in range(steps):
+            mujoco.mj_step(m, d)
+
+    return best(stepped, number=1, repeat=3), steps
 
 
 if __name__ == "__main__":
