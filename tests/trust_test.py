@@ -841,3 +841,25 @@ def test_a_stable_run_that_never_reaches_its_setpoint_exits_1_and_says_so(tmp_pa
         cli, ["run", "paper-6.1", "--out", str(tmp_path / "p"), "--no-plot"]
     )
     assert result.exit_code == 0 and "verdict: stable, reached" in result.output
+
+
+def test_a_robot_run_that_ends_at_its_first_sample_is_summarised():
+    """A controller that refuses the first command (its script stopped by its watchdog,
+    say) ends the run at its first sample: the run is kept, its summary made (it raised
+    "zero-size array to reduction operation maximum" in one line, and wrote nothing)."""
+    from compliant.robot.arm_robot import ArmRobot
+    from compliant.robot.loop import RobotError, run_robot
+    from compliant.scenarios import build_compensator
+
+    class Refusing(ArmRobot):
+        def command(self, pose):
+            raise RobotError("servoL was refused (the control script is not running)")
+
+    scenario = load("ur-press")
+    stage = ControlStage(build_compensator(scenario), scenario.supervisor)
+    result = run_robot(scenario, Refusing(scenario), stage)
+    assert len(result.columns["t"]) == 1 and result.meta["ending"] == "fault"
+    assert [f["kind"] for f in result.meta["faults"]] == ["connection"]
+    summary = result.summary()
+    assert summary["samples"] == 1 and summary["peak_x_f_rate"] == 0.0
+    json.dumps(summary)  # written as summary.json

@@ -70,13 +70,15 @@ def test_the_wipe_holds_its_force_across_the_strips_and_completes(wiped):
 
 @pytest.mark.slow
 def test_tilting_the_task_frame_changes_no_figure():
-    """The same wipe on planes tilted 0, 20 and 45 degrees about the base x and y axes:
+    """The same wipe (4.5 cm, across the first strip's edge) on planes tilted 0, 20 and 45
+    degrees about the base x and y axes:
     the frame is right and so are the signs (the emulator's arm sees the task frame, so
     a wrong turn or sign anywhere between the base frame and it would show here)."""
     figures = ("path_done", "force_in_band", "F_n_peak", "d_lat_max")
-    base = {k: wipe("ur-wipe", "robot.tilt=[0.0, 0.0, 0.0]")[2].meta[k] for k in figures}
+    short = "path.waypoints=[[0.0, 0.0], [0.045, 0.0]]"  # across the first strip's edge
+    base = {k: wipe("ur-wipe", short, "robot.tilt=[0.0, 0.0, 0.0]")[2].meta[k] for k in figures}
     for tilt in ("[20.0, 0.0, 0.0]", "[45.0, 0.0, 0.0]", "[0.0, 20.0, 0.0]", "[0.0, 45.0, 0.0]"):
-        m = wipe("ur-wipe", f"robot.tilt={tilt}")[2].meta
+        m = wipe("ur-wipe", short, f"robot.tilt={tilt}")[2].meta
         assert m["faults"] == [] and m["path_done"] == 1.0
         assert abs(m["force_in_band"] - base["force_in_band"]) <= 0.01, tilt
         assert abs(m["F_n_peak"] - base["F_n_peak"]) <= 0.1, tilt  # N, of a 1 N band

@@ -551,7 +551,7 @@ def _on_robot(
         from .robot.path import Path as Walked
 
         title = f"{loaded.name} on {kind}: {loaded.description}"
-        walked = Walked(loaded.path.waypoints)
+        walked = Walked.of(loaded.path)
         draw = functools.partial(plot_wipe, result, loaded.surface, walked, title=title)
         drawn = _drawn(folder / "wipe.png", draw)
     if mcap:

@@ -163,6 +163,23 @@ def strips_blended(k_en: Any, s: Any, strips: Any, width: float, xp: Any = np) -
     return xp.exp(total / width)
 
 
+def _intervals(p: SurfaceParams) -> list[tuple[float, float, float | None]]:
+    """:func:`strips_blended`'s intervals of ``p``'s step function: ``(start, end, log k)``,
+    ``None`` where the base stiffness holds (it may change with time)."""
+    edges = sorted({e for s_min, s_max, _ in p.strips for e in (s_min, s_max)})
+
+    def at(u: float) -> float | None:
+        for s_min, s_max, k in p.strips:
+            if s_min <= u < s_max:
+                return math.log(k)
+        return None
+
+    mids = [(a + b) / 2.0 for a, b in itertools.pairwise(edges)]
+    values = [at(edges[0] - 1.0), *(at(m) for m in mids), at(edges[-1] + 1.0)]
+    bounds = [-math.inf, *edges, math.inf]
+    return [(a, b, v) for (a, b), v in zip(itertools.pairwise(bounds), values, strict=True)]
+
+
 class Surface:
     """The contact model: stiffness over time and position, and the regime's force law.
 
@@ -173,6 +190,10 @@ class Surface:
     def __init__(self, params: SurfaceParams) -> None:
         self.params = params
         self.x_e: Any = params.x_e  # where the spring is at rest now (see ``keep_force``)
+        scalars = (params.k_en, params.k_sn, params.jump_time, params.jump_ratio)
+        self._one = all(v.__class__ is float for v in scalars)  # one loop: the float path
+        self._changes = sorted(params.changes)
+        self._intervals = _intervals(params) if params.strips and params.strip_width > 0 else []
 
     def reset(self) -> None:
         """The surface back where its parameters put it."""
@@ -199,6 +220,8 @@ class Surface:
     def stiffness(self, t: Any, s: Any = 0.0) -> Any:
         """Effective stiffness ``k_e`` (sensor in series) at times ``t`` and positions ``s``
         (arrays of samples; or, for a batch of loops, one time and per-loop parameters)."""
+        if self._one and isinstance(t, float) and isinstance(s, float):  # numpy's too
+            return self._stiffness_at(float(t), float(s))
         p = self.params
         xp = namespace(t, s)
         t, s = xp.asarray(t, dtype=float), xp.asarray(s, dtype=float)
@@ -211,6 +234,33 @@ class Surface:
         for t0, t1 in p.absent:
             k_e = xp.where((t >= t0) & (t < t1), 0.0, k_e)
         return as_number(k_e) if xp is np else k_e
+
+    def _stiffness_at(self, t: float, s: float) -> float:
+        """:meth:`stiffness` at one time and position, in floats (every loop's per-sample
+        call): the same operations in the same order, numpy's ``log`` and ``exp``."""
+        p = self.params
+        k_en = p.k_en
+        for t_change, k in self._changes:
+            if t >= t_change:
+                k_en = k
+        if t >= p.jump_time:
+            k_en = k_en * p.jump_ratio
+        if self._intervals:
+            lo, hi = s - p.strip_width / 2.0, s + p.strip_width / 2.0
+            total = 0.0
+            for a, b, log_k in self._intervals:
+                overlap = max(min(hi, b) - max(lo, a), 0.0)
+                total = total + overlap * (float(np.log(k_en)) if log_k is None else log_k)
+            k_en = float(np.exp(total / p.strip_width))
+        else:
+            for s_min, s_max, k in reversed(p.strips):
+                if s_min <= s < s_max:
+                    k_en = k
+        k_e = 1.0 / (1.0 / k_en + 1.0 / p.k_sn)
+        for t0, t1 in p.absent:
+            if t0 <= t < t1:
+                k_e = 0.0
+        return k_e
 
     def coefficients(self, x: Any, v: Any, k_e: Any) -> tuple[Any, Any]:
         """``(k, c)`` of the regime at ``(x, v)`` (:func:`contact_coefficients`)."""

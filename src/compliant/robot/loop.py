@@ -233,7 +233,7 @@ class _Walk:
 
     def __init__(self, p: PathParams, dt: float) -> None:
         self.p, self.dt = p, dt
-        self.path = Path(p.waypoints, p.turns)
+        self.path = Path.of(p)
         self.motion = Motion(self.path, p, dt)
         self.settled = 0.0  # s the force has been within the settle band
         self.moving = False

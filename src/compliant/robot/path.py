@@ -198,6 +198,11 @@ class Path:
         corners = np.flatnonzero(np.abs(bend) > 1e-9) + 1
         self.stops = [*self.reached[corners].tolist(), self.length]
 
+    @classmethod
+    def of(cls, p: PathParams) -> Path:
+        """The path of a ``[path]`` section: its waypoints and turns."""
+        return cls(p.waypoints, p.turns)
+
     def point(self, s: float) -> np.ndarray:
         """The point (m, task x and y) at path length ``s`` (clipped to the path)."""
         s = min(max(s, 0.0), self.length)

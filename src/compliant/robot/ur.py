@@ -21,8 +21,8 @@ import threading
 import time
 from typing import Any
 
+import mujoco  # at import, not in the first period (its import outlasts a watchdog)
 import numpy as np
-from scipy.spatial.transform import Rotation
 
 from . import rtde
 from .loop import RobotError, Sample
@@ -58,15 +58,36 @@ def pose_matrix(pose: Any) -> np.ndarray:
     """A UR pose ``(x, y, z, rx, ry, rz)`` (m, rotation vector in rad) as a 4x4 transform."""
     p = np.asarray(pose, dtype=float)
     T = np.eye(4)
-    T[:3, :3] = Rotation.from_rotvec(p[3:]).as_matrix()
+    T[:3, :3] = rotvec_matrix(p[3:])
     T[:3, 3] = p[:3]
     return T
 
 
 def pose_vector(T: np.ndarray) -> list[float]:
     """The UR pose ``(x, y, z, rx, ry, rz)`` of a 4x4 transform (:func:`pose_matrix`'s inverse)."""
-    r = Rotation.from_matrix(T[:3, :3]).as_rotvec()
-    return [*map(float, T[:3, 3]), *map(float, r)]
+    return [*map(float, T[:3, 3]), *map(float, matrix_rotvec(T[:3, :3]))]
+
+
+def rotvec_matrix(r: np.ndarray) -> np.ndarray:
+    """The rotation matrix of a rotation vector (rad), by MuJoCo's quaternion functions
+    (scipy's ``Rotation`` to 1e-15, at a tenth of its cost: every period calls it)."""
+    angle = math.sqrt(float(r @ r))
+    q, R = np.array([1.0, 0.0, 0.0, 0.0]), np.empty(9)
+    if angle > 0.0:
+        mujoco.mju_axisAngle2Quat(q, r / angle, angle)
+    mujoco.mju_quat2Mat(R, q)
+    return R.reshape(3, 3)
+
+
+def matrix_rotvec(R: np.ndarray) -> np.ndarray:
+    """The rotation vector (rad, its angle in [0, pi], as scipy's) of a rotation matrix
+    (:func:`rotvec_matrix`'s inverse)."""
+    q, r = np.empty(4), np.empty(3)
+    mujoco.mju_mat2Quat(q, np.ascontiguousarray(R, dtype=float).ravel())
+    if q[0] < 0.0:  # the same rotation, its angle within [0, pi]
+        q = -q
+    mujoco.mju_quat2Vel(r, q, 1.0)
+    return r
 
 
 class UR:

@@ -55,6 +55,7 @@ from ..arm import IN, LBF, Arm, ArmParams
 from ..models import FreeSpace, ServoAxis, ServoAxisParams, Surface, SurfaceParams
 from . import rtde
 from .realtime import paced
+from .ur import matrix_rotvec, rotvec_matrix
 
 __all__ = [
     "ARM",
@@ -135,7 +136,8 @@ class URSim:
         self.arm = Arm(ARM, self.period, gravity=self.frame @ np.array(scenario.robot.gravity))
         self.start_rotation = start_rotation(self.frame[1])
         # the TCP's frame in the tip's (a constant turn: the tip holds arm.rotation at start)
-        self.tcp_in_tip = self.arm.rotation.T @ self.frame @ self.start_rotation.as_matrix()
+        self._start_matrix = self.start_rotation.as_matrix()
+        self.tcp_in_tip = self.arm.rotation.T @ self.frame @ self._start_matrix
         tool = scenario.tool
         if tool is not None and tool.mass > 0.0:
             self.arm.carry(tool.mass, self.tcp_in_tip @ np.array(tool.com))
@@ -249,8 +251,8 @@ class URSim:
         mujoco.mj_comPos(m, d)
         position = self.start[:3] + self.frame.T @ (d.site_xpos[tip] / IN - TIP_START) * IN
         drift = self.frame.T @ d.site_xmat[tip].reshape(3, 3) @ arm.rotation.T @ self.frame
-        rotation = Rotation.from_matrix(drift) * self.start_rotation
-        self._pose = [*position.tolist(), *rotation.as_rotvec().tolist()]
+        rotation = matrix_rotvec(drift @ self._start_matrix)
+        self._pose = [*position.tolist(), *rotation.tolist()]
         _, vel = arm.tip_state()
         mujoco.mj_jacSite(m, d, None, self._jacr, tip)
         angular = self.frame.T @ self._jacr @ d.qvel
@@ -310,7 +312,7 @@ class URSim:
                 if command == SERVO_STOP:
                     self.target = np.array(self.pose())
                 elif command == ZERO_FT:
-                    R = Rotation.from_rotvec(self._pose[3:]).as_matrix().T
+                    R = rotvec_matrix(np.array(self._pose[3:])).T
                     self.offset = np.concatenate([R @ self.force[:3], R @ self.force[3:]])
                 elif command == WATCHDOG:
                     f = self.double_in[0]
@@ -331,7 +333,7 @@ class URSim:
             o = self.offset
             if not o.any():
                 return self.force.tolist()
-            R = Rotation.from_rotvec(self._pose[3:]).as_matrix()
+            R = rotvec_matrix(np.array(self._pose[3:]))
             return (self.force - np.concatenate([R @ o[:3], R @ o[3:]])).tolist()
         if name == "runtime_state":
             return self.runtime_state

@@ -94,12 +94,12 @@ class Result:
             F_target_final=float(c["F_target"][-1]),
             peak_force=float(np.max(c["F"])),
             peak_x_f=float(np.max(np.abs(c["x_f"]))),
-            peak_x_f_rate=float(np.max(np.abs(np.diff(c["x_f"])))) / float(t[1] - t[0]),
+            peak_x_f_rate=_peak_rate(c["x_f"], t),
             rms_error=float(np.sqrt(np.mean(error**2))),
             rms_error_second_half=float(np.sqrt(np.mean(error[second_half] ** 2))),
             max_abs_error_second_half=float(np.max(np.abs(error[second_half]))),
         )
-        if self.meta.get("accel_max") is not None:  # the supervised command's bang-bang
+        if self.meta.get("accel_max") is not None and len(t) > 1:  # the command's bang-bang
             dt = float(self.meta.get("dt", t[1] - t[0]))
             out["chatter"] = chatter(c["x_f"], dt, self.meta["accel_max"])
         if "e_m" in c:  # adaptive PID: how closely e follows its reference model (17)
@@ -118,3 +118,11 @@ class Result:
         out["verdict"] = verdict(c, self.meta)
         out["stable"] = out["verdict"]["stable"]
         return out
+
+
+def _peak_rate(x: np.ndarray, t: np.ndarray) -> float:
+    """The largest rate of ``x`` between two samples (per second; 0 for a single sample: a
+    run that ended at its first)."""
+    if len(t) < 2:
+        return 0.0
+    return float(np.max(np.abs(np.diff(x)))) / float(t[1] - t[0])
