@@ -14,6 +14,9 @@ import pandas as pd
 import pytest
 from mcap.reader import make_reader
 
+# Against simulators served in real time: run alone, not beside other tests (README).
+pytestmark = pytest.mark.robot
+
 COMPLIANT = [sys.executable, "-m", "compliant.cli"]
 EXTRAS = all(importlib.util.find_spec(m) for m in ("franky_sim", "pylibfranka"))
 needs_sim = pytest.mark.skipif(
@@ -76,7 +79,6 @@ def read(out):
 VIEW = importlib.util.find_spec("rerun") is not None  # the extra 'view'
 
 
-@pytest.mark.robot
 @needs_sim
 @pytest.mark.parametrize("scenario", ["franka-press", "franka-press-mrac"])
 def test_a_press_reaches_the_force_recovers_after_the_drop_and_retracts(
@@ -116,7 +118,6 @@ def test_a_press_reaches_the_force_recovers_after_the_drop_and_retracts(
         assert set(phase) == {0.0, 1.0, 2.0, 3.0}
 
 
-@pytest.mark.robot
 @needs_sim
 def test_a_lost_connection_is_a_fault_and_the_run_is_kept(tmp_path):
     sim = Simulator()
@@ -133,7 +134,6 @@ def test_a_lost_connection_is_a_fault_and_the_run_is_kept(tmp_path):
     assert len(data) > 1000  # what was recorded before is written
 
 
-@pytest.mark.robot
 @needs_sim
 @pytest.mark.parametrize("simulator", [("--freeze-wrench-after", "1.0")], indirect=True)
 def test_a_stale_force_stream_faults_and_retracts(simulator, tmp_path):
@@ -147,7 +147,6 @@ def test_a_stale_force_stream_faults_and_retracts(simulator, tmp_path):
     assert np.all(np.diff(press.x_c[faulted]) <= 1e-12)  # the supervisor retracts: never in
 
 
-@pytest.mark.robot
 @needs_sim
 def test_a_dry_run_reads_and_computes_but_moves_nothing(simulator, tmp_path):
     done = robot(tmp_path, "--dry-run")
@@ -159,7 +158,6 @@ def test_a_dry_run_reads_and_computes_but_moves_nothing(simulator, tmp_path):
     assert summary["timing"]["period_median_ms"] == pytest.approx(1.0)  # read every period
 
 
-@pytest.mark.robot
 @needs_sim
 def test_a_late_period_is_a_fault(simulator, tmp_path):
     client = started(tmp_path)
@@ -175,7 +173,6 @@ def test_a_late_period_is_a_fault(simulator, tmp_path):
     assert data.t.iloc[-1] < 5.0  # the task ended there, holding: not pressed on late
 
 
-@pytest.mark.robot
 @needs_sim
 def test_ctrl_c_ends_the_task_holding_and_keeps_the_run(simulator, tmp_path):
     client = started(tmp_path, *PATIENT)
@@ -256,7 +253,6 @@ def test_a_robot_scenario_runs_on_the_arm_model_not_on_the_one_axis_plant(tmp_pa
         run(load("franka-press"))
 
 
-@pytest.mark.robot
 @needs_sim
 @pytest.mark.parametrize("tilt", ["[20.0, 0.0, 0.0]", "[0.0, 45.0, 0.0]"])
 def test_a_wipe_completes_across_the_strips_on_a_tilted_plane(tilt, tmp_path):
@@ -282,7 +278,6 @@ def test_a_wipe_completes_across_the_strips_on_a_tilted_plane(tilt, tmp_path):
 TOOL = ("--set", "tool.mass=1.0", "--set", "tool.com=[0.05, 0.0, -0.05]")  # 5 cm off axis
 
 
-@pytest.mark.robot
 @needs_sim
 def test_the_tools_load_is_identified_on_the_simulated_franka_and_removed(tmp_path):
     """1 kg with its centre 5 cm off the tool's axis on franky-sim's hand (MuJoCo's

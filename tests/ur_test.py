@@ -12,6 +12,9 @@ import numpy as np
 import pandas as pd
 import pytest
 
+# Against simulators served in real time: run alone, not beside other tests (README).
+pytestmark = pytest.mark.robot
+
 COMPLIANT = [sys.executable, "-m", "compliant.cli"]
 needs_client = pytest.mark.skipif(
     not all(importlib.util.find_spec(m) for m in ("rtde_control", "rtde_receive")),
@@ -45,7 +48,6 @@ def read(out):
     return pd.read_csv(out / "timeseries.csv"), json.loads((out / "summary.json").read_text())
 
 
-@pytest.mark.robot
 @needs_client
 @pytest.mark.parametrize("scenario", ["ur-press", "ur-press-mrac"])
 def test_a_press_reaches_the_force_recovers_after_the_drop_and_retracts(scenario, tmp_path):
@@ -70,7 +72,6 @@ def test_a_press_reaches_the_force_recovers_after_the_drop_and_retracts(scenario
     assert summary["timing"]["period_median_ms"] == pytest.approx(2.0)  # the controller's
 
 
-@pytest.mark.robot
 @needs_client
 def test_a_frozen_data_stream_faults_and_retracts(tmp_path):
     emulator = Emulator("--freeze-wrench-after", "1.0")
@@ -86,7 +87,6 @@ def test_a_frozen_data_stream_faults_and_retracts(tmp_path):
     assert np.all(np.diff(press.x_c[faulted]) <= 1e-12)  # the supervisor retracts: never in
 
 
-@pytest.mark.robot
 @needs_client
 @pytest.mark.parametrize("how", ["killed", "frozen"])
 def test_a_stopped_controller_is_a_fault_and_the_run_is_kept(how, tmp_path):
@@ -121,7 +121,6 @@ def test_a_stopped_controller_is_a_fault_and_the_run_is_kept(how, tmp_path):
     assert len(data) > 500  # what was recorded before is written
 
 
-@pytest.mark.robot
 @needs_client
 def test_a_cb3_at_125_hz_presses_at_its_rate(tmp_path):
     """The emulator as a CB3 (3.15, 125 Hz): the client asks 125 Hz, the loop runs at 8 ms."""
@@ -156,7 +155,6 @@ def test_a_host_that_is_not_a_robot_is_refused_within_seconds(how, said, tmp_pat
     assert not list(tmp_path.iterdir())
 
 
-@pytest.mark.robot
 @needs_client
 def test_a_wipe_completes_across_the_strips_through_ur_rtde(tmp_path):
     """ur-wipe through the unmodified ur_rtde client at 500 Hz in real time: the whole
@@ -181,7 +179,6 @@ def test_a_wipe_completes_across_the_strips_through_ur_rtde(tmp_path):
     assert (tmp_path / "wipe.png").exists()
 
 
-@pytest.mark.robot
 @needs_client
 def test_the_tools_load_is_identified_through_ur_rtde_and_removed(tmp_path):
     """1 kg, 5 cm off the tool's axis, on the emulator's arm (MuJoCo's wrist sensor, under
