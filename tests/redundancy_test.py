@@ -168,3 +168,23 @@ def test_a_campaign_on_the_arm_records_the_peak_the_mass_and_the_torques(tmp_pat
         error = r["F"] - r["F_target"]
         assert row["ripple"] == np.ptp(error[int(0.8 * len(error)) :])
     assert results.loc["min-impact", "peak_force"] < 0.7 * results.loc["posture", "peak_force"]
+
+
+def test_the_light_elbow_holds_a_stiffness_where_the_rest_posture_oscillates():
+    """stiffness-limit-null-space at one point: k_i = 0.01 in/(lb s) on 55,742 lb/in
+    (its grid's), approached at 2 in/s: min-impact's elbow settles, the rest posture's
+    oscillates (its servo along n, m_n k_p, is three times stiffer in series with the
+    surface)."""
+    base = with_values(
+        load("impact-arm"),
+        {
+            "environment.k_en": 55742.55561,
+            "controller.k_i": 0.01,
+            "reference.approach_speed": 2.0,
+        },
+    )
+    for ns, settles in (("min-impact", True), ("posture", False)):
+        r = run(with_values(base, {"arm.null_space": ns}))
+        tail = r["F"][int(0.8 * len(r["F"])) :]
+        assert bool(np.ptp(tail) < 0.5) is settles, ns  # lb, of a 50 lb press
+        assert r.summary()["stable"] is settles, ns

@@ -52,6 +52,7 @@ COMMANDS: dict[str, list[str] | None] = {
     "uniformity": ["campaign", "paper-uniformity", "--workers", "2", "--out", "{out}"],
     "uniform-5": ["campaign", "uniformity-5-decades", "--workers", "2", "--out", "{out}"],
     "impact": ["campaign", "impact-null-space", "--workers", "2", "--out", "{out}"],
+    "limit": ["campaign", "stiffness-limit-null-space", "--workers", "2", "--out", "{out}"],
     "uniform": ["run", "uniform", "--out", "{out}"],
     "uniform-arm": ["run", "uniform-arm", "--out", "{out}"],
     "robot": [
@@ -101,6 +102,7 @@ IMAGES = {
     "uniform-5-decades-metrics.png": ("uniform-5", "metrics.png"),
     "uniform-5-decades-stability.png": ("uniform-5", "stability.png"),
     "impact-null-space-metrics.png": ("impact", "metrics.png"),
+    "stiffness-limit-null-space.png": ("limit", "stability.png"),
     "uniform.png": ("uniform", "figure.png"),
     "uniform-arm-10.png": ("uniform-arm", "figure-k_en=10.png"),
     "uniform-arm-10000.png": ("uniform-arm", "figure-k_en=10000.png"),

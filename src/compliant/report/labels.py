@@ -44,6 +44,7 @@ _KEYS = {
     "sensor.delay": ("sensor delay", "samples"),
     "dt": ("control period", "s"),
     "reference.approach_speed": ("approach speed", "{L}/s"),
+    "controller.k_i": ("integral gain $k_i$", "{L}/({F} s)"),
 }
 
 
