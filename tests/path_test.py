@@ -255,6 +255,7 @@ def test_a_raster_is_its_passes_joined_by_half_circles():
         (dict(raster=(0.1, 0.02)), r"\[length, pitch, passes\]"),
         (dict(raster=(0.1, 0.0, 3)), "length and pitch must be > 0"),
         (dict(raster=(0.1, 0.02, 2.5)), "whole number"),
+        (dict(raster=(0.1, 0.02, 1e9)), "from 1 to 1000"),
     ],
 )
 def test_bad_arcs_and_rasters_are_refused_by_name(kw, message):

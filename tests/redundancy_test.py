@@ -1,6 +1,7 @@
 """The arm's redundancy for the force loop: the effective mass (R1), the null-space tasks
 (R2), and the first-contact peak they change."""
 
+import itertools
 import math
 
 import mujoco
@@ -188,3 +189,31 @@ def test_the_light_elbow_holds_a_stiffness_where_the_rest_posture_oscillates():
         tail = r["F"][int(0.8 * len(r["F"])) :]
         assert bool(np.ptp(tail) < 0.5) is settles, ns  # lb, of a 50 lb press
         assert r.summary()["stable"] is settles, ns
+
+
+def test_weights_trade_the_posture_against_the_impact_by_their_ratio():
+    """(R2) "weighted": the elbow's effective mass falls from the rest posture's toward
+    min-impact's as w_i / w_p grows, and only the ratio counts."""
+    pose = np.array([2.5, -30.25, 40.0])
+
+    def mass(weights):
+        arm = _arm("weighted", null_weights=weights)
+        return arm.null_task.effective_mass(arm.start(pose))
+
+    masses = [mass((1.0, w_i, 0.0)) for w_i in (0.0, 0.1, 1.0, 10.0)]
+    assert all(a > b + 1.0 for a, b in itertools.pairwise(masses))  # kg
+    assert masses[-1] > mass((0.0, 1.0, 0.0))
+    assert mass((10.0, 1.0, 0.0)) == pytest.approx(masses[1], rel=1e-6)
+
+
+def test_min_impact_keeps_the_joints_off_their_limits():
+    """At z0 = 30 in the lightest elbow lies beyond joint 2's limit (-2.09 rad): the task
+    stops 0.1 rad inside it and the tool still reaches its pose (it was refused as
+    unreachable)."""
+    arm = Arm(ArmParams(z0=30.0, null_space="min-impact"), DT)
+    q = arm.start(np.array([2.5, -30.25, 30.0]))
+    lower, upper = arm.ik.lower, arm.ik.upper
+    assert np.all(q >= lower + 0.1 - 1e-6) and np.all(q <= upper - 0.1 + 1e-6)
+    posture = Arm(ArmParams(z0=30.0), DT)
+    q_p = posture.start(np.array([2.5, -30.25, 30.0]))
+    assert arm.null_task.effective_mass(q) < 0.8 * posture.null_task.effective_mass(q_p)

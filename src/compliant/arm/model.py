@@ -106,7 +106,11 @@ class Arm:
         q = self.ik.solve(self.posture, target, self.rotation, self.posture, 400, null_gain=0.1)
         q = self.ik.solve(q, target, self.rotation, self.posture, 50, null_gain=0.0)
         if np.linalg.norm(self.ik.pose(q)[0] - target) / IN > 1e-3:
-            raise ValueError(f"the arm cannot reach {tuple(position_in)} in with the tool along +y")
+            where = ", ".join(f"{float(v):g}" for v in position_in)
+            raise ValueError(
+                f"the arm cannot reach ({where}) in with the tool along +y "
+                f"(null_space {self.params.null_space!r})"
+            )
         d = self.data
         mujoco.mj_resetData(self.model, d)
         d.qpos[:] = q

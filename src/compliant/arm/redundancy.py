@@ -32,8 +32,8 @@ dimensionless and their gradients relative: the force margin's two factors trade
 relative loss of one against the same relative gain of the other, since the torques
 alone would seek the singularity, where the structure holds the force). Its step in the
 null space is a Newton step along ``v``, the derivatives by central differences
-(:meth:`NullSpaceTask.direction`); the posture's is ``q_rest - q``, projected by the IK as
-before.
+(:meth:`NullSpaceTask.direction`), kept 0.1 rad inside the joints' limits; the posture's
+alone is ``q_rest - q``, projected by the IK as before.
 """
 
 from __future__ import annotations
@@ -54,8 +54,10 @@ NULL_SPACE_WEIGHTS = {
 
 #: Central-difference step along the null space (rad).
 STEP = 1e-4
-#: The longest step of the model terms along the null space (rad).
+#: The longest step along the null space (rad).
 MAX_STEP = 0.2
+#: How near its limit (rad) the null-space task takes a joint.
+LIMIT_MARGIN = 0.1
 
 
 def null_weights(name: str, weights: tuple[float, float, float]) -> tuple[float, float, float]:
@@ -86,6 +88,7 @@ class NullSpaceTask:
         self.normal = np.asarray(normal, dtype=float)
         self.normal6 = np.concatenate([self.normal, np.zeros(3)])
         self.torque_limit = np.asarray(torque_limit, dtype=float)
+        self.lower, self.upper = model.jnt_range[:, 0].copy(), model.jnt_range[:, 1].copy()
         self.damping2 = damping * damping
         self.force = 0.0
         nv = model.nv
@@ -144,18 +147,31 @@ class NullSpaceTask:
         return h
 
     def direction(self, q: np.ndarray, q_rest: np.ndarray, jac: np.ndarray) -> np.ndarray:
-        """The step of (R2) at ``q`` toward its minimum: the posture's ``q_rest - q`` (its
-        term's Newton step) plus the model terms' Newton step along the null space ``v`` of
-        ``jac`` (the tip's 6 x 7 Jacobian at ``q``), ``-v h_v / h_vv`` with the derivatives
-        along ``v`` by central differences, at most ``MAX_STEP`` long (and that long downhill
-        where the cost is not convex along ``v``); a fraction of it per iteration (the IK's
-        ``null_gain``) goes that fraction of the way."""
-        step = self.w_p * (q_rest - q) if self.w_p else np.zeros_like(q)
-        if self.w_i or self.w_f:
-            v = np.linalg.svd(jac)[2][-1]
-            ahead, here, behind = (self.cost(q + k * STEP * v) for k in (1.0, 0.0, -1.0))
-            slope = (ahead - behind) / (2.0 * STEP)
-            curvature = (ahead - 2.0 * here + behind) / STEP**2
-            newton = slope / curvature if curvature > 0 else math.copysign(MAX_STEP, slope)
-            step -= min(max(newton, -MAX_STEP), MAX_STEP) * v
-        return step
+        """The step of (R2) at ``q`` toward its minimum along the null space ``v`` of ``jac``
+        (the tip's 6 x 7 Jacobian at ``q``): the Newton step ``-v h_v / h_vv`` of the whole
+        weighted cost (the posture's term exactly, ``w_p (q - q_rest) . v`` and ``w_p``;
+        the model terms' derivatives by central differences), at most ``MAX_STEP`` long
+        (and that long downhill where the cost is not convex along ``v``), and shortened so
+        that no joint comes within ``LIMIT_MARGIN`` of its limit (nor moves further in
+        where it is); a fraction of it per iteration (the IK's ``null_gain``) goes that
+        fraction of the way. Only the weights' ratios matter."""
+        v = np.linalg.svd(jac)[2][-1]
+        ahead, here, behind = (self.cost(q + k * STEP * v) for k in (1.0, 0.0, -1.0))
+        slope = (ahead - behind) / (2.0 * STEP) + self.w_p * float((q - q_rest) @ v)
+        curvature = (ahead - 2.0 * here + behind) / STEP**2 + self.w_p
+        newton = slope / curvature if curvature > 0 else math.copysign(MAX_STEP, slope)
+        step = -min(max(newton, -MAX_STEP), MAX_STEP) * v
+        return step * self._room(q, step)
+
+    def _room(self, q: np.ndarray, step: np.ndarray) -> float:
+        """The fraction (0 to 1) of ``step`` that keeps every joint ``LIMIT_MARGIN`` inside
+        its limits, or moving back toward them."""
+        upper = self.upper - LIMIT_MARGIN - q
+        lower = self.lower + LIMIT_MARGIN - q
+        fraction = 1.0
+        for d, up, low in zip(step.tolist(), upper.tolist(), lower.tolist(), strict=True):
+            if d > 0.0 and d > up:
+                fraction = min(fraction, max(up, 0.0) / d)
+            elif d < 0.0 and d < low:
+                fraction = min(fraction, max(low / d, 0.0))
+        return fraction

@@ -134,14 +134,21 @@ class PathParams:
                 )
 
 
+#: The most passes a raster may have (each is two waypoints: a path a person can wait for).
+MAX_PASSES = 1000
+
+
 def _raster_args(values: tuple[float, ...]) -> tuple[float, float, int]:
     if len(values) != 3:
         raise ValueError(f"PathParams.raster must be [length, pitch, passes], got {values!r}")
     length, pitch, passes = values
     if not (math.isfinite(length) and length > 0 and math.isfinite(pitch) and pitch > 0):
         raise ValueError(f"PathParams.raster: length and pitch must be > 0 (m), got {values!r}")
-    if passes != int(passes) or passes < 1:
-        raise ValueError(f"PathParams.raster: passes must be a whole number >= 1, got {passes!r}")
+    if passes != int(passes) or not 1 <= passes <= MAX_PASSES:
+        raise ValueError(
+            f"PathParams.raster: passes must be a whole number from 1 to {MAX_PASSES}, "
+            f"got {passes!r}"
+        )
     return float(length), float(pitch), int(passes)
 
 
