@@ -144,32 +144,21 @@ def strips_blended(k_en: Any, s: Any, strips: Any, width: float, xp: Any = np) -
     a transition of ``width``: the logarithm of the strips' step function (the first strip
     that holds a point wins, as without a width) averaged over ``[s - width/2, s +
     width/2]``, in closed form: the step function is constant between its edges."""
-    edges = sorted({e for s_min, s_max, _ in strips for e in (s_min, s_max)})
-    mids = [(a + b) / 2.0 for a, b in itertools.pairwise(edges)]
-
-    def at(u: float) -> Any:  # the log of the step function on one interval
-        for s_min, s_max, k in strips:
-            if s_min <= u < s_max:
-                return math.log(k) + 0.0 * k_en
-        return xp.log(k_en)
-
     lo, hi = s - width / 2.0, s + width / 2.0
-    bounds = [-math.inf, *edges, math.inf]
-    values = [at(edges[0] - 1.0), *(at(m) for m in mids), at(edges[-1] + 1.0)]
     total = 0.0 * s
-    for (a, b), value in zip(itertools.pairwise(bounds), values, strict=True):
+    for a, b, log_k in _intervals(strips):
         overlap = xp.maximum(xp.minimum(hi, b) - xp.maximum(lo, a), 0.0)
-        total = total + overlap * value
+        total = total + overlap * (xp.log(k_en) if log_k is None else log_k + 0.0 * k_en)
     return xp.exp(total / width)
 
 
-def _intervals(p: SurfaceParams) -> list[tuple[float, float, float | None]]:
-    """:func:`strips_blended`'s intervals of ``p``'s step function: ``(start, end, log k)``,
-    ``None`` where the base stiffness holds (it may change with time)."""
-    edges = sorted({e for s_min, s_max, _ in p.strips for e in (s_min, s_max)})
+def _intervals(strips: Any) -> list[tuple[float, float, float | None]]:
+    """:func:`strips_blended`'s intervals of the strips' step function: ``(start, end,
+    log k)``, ``None`` where the base stiffness holds (it may change with time)."""
+    edges = sorted({e for s_min, s_max, _ in strips for e in (s_min, s_max)})
 
-    def at(u: float) -> float | None:
-        for s_min, s_max, k in p.strips:
+    def at(u: float) -> float | None:  # the log of the step function on one interval
+        for s_min, s_max, k in strips:
             if s_min <= u < s_max:
                 return math.log(k)
         return None
@@ -193,7 +182,9 @@ class Surface:
         scalars = (params.k_en, params.k_sn, params.jump_time, params.jump_ratio)
         self._one = all(v.__class__ is float for v in scalars)  # one loop: the float path
         self._changes = sorted(params.changes)
-        self._intervals = _intervals(params) if params.strips and params.strip_width > 0 else []
+        self._intervals = (
+            _intervals(params.strips) if params.strips and params.strip_width > 0 else []
+        )
 
     def reset(self) -> None:
         """The surface back where its parameters put it."""
