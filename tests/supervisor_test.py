@@ -1,6 +1,8 @@
 """The supervisor: command limits, sensor faults, the force stop; fault injection; fuzzing."""
 
 import contextlib
+import copy
+import functools
 import itertools
 import math
 from dataclasses import fields, replace
@@ -177,6 +179,14 @@ def test_supervised_output_is_always_finite(samples):
 ENTRIES = sorted(COMPENSATORS)
 
 
+@functools.cache
+def built(name):
+    """The registry's example of ``name``, built once (the uniform law computes its
+    sampled-loop bound at construction, 20 ms a build)."""
+    entry = COMPENSATORS[name]
+    return entry.build(dt=DT, **entry.example)
+
+
 @settings(max_examples=3000, deadline=None)
 @given(st.sampled_from(ENTRIES), st.data())
 def test_every_constructor_refuses_bad_values_cleanly(name, data):
@@ -193,8 +203,7 @@ def test_every_constructor_refuses_bad_values_cleanly(name, data):
 @settings(max_examples=3000, deadline=None)
 @given(st.sampled_from(ENTRIES), st.lists(st.floats(-100, 100), min_size=3, max_size=60))
 def test_every_step_gives_finite_outputs_on_finite_inputs(name, values):
-    entry = COMPENSATORS[name]
-    c = entry.build(dt=DT, **entry.example)
+    c = copy.deepcopy(built(name))  # a fresh law: a copy of one never stepped
     for i in range(0, len(values) - 2, 3):
         args = {
             "F_r": values[i],

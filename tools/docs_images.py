@@ -115,6 +115,7 @@ SLOW = {
     "uniformity",
     "uniform-5",
     "impact",
+    "limit",
     "uniform-arm",
     "robot",
     "wipe-arm",
