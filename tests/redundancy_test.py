@@ -28,10 +28,10 @@ def _accelerated_mass(arm, q, n):
     m = arm.model
     m.opt.gravity[:] = 0.0
     m.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_FRICTIONLOSS
-    d = mujoco.MjData(m)
+    d = arm.data
+    mujoco.mj_resetData(m, d)  # at rest: no velocity, no drive's state
     d.qpos[:] = q
     mujoco.mj_forward(m, d)
-    arm.data = d
     arm.apply_tip_force(n / LBF)  # 1 N
     mujoco.mj_forward(m, d)
     jac = np.zeros((3, m.nv))

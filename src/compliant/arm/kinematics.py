@@ -48,7 +48,14 @@ class InverseKinematics:
         self._err = np.zeros(6)
         self._local = np.zeros(3)
         self._JJt = np.zeros((6, 6))
+        self._damping2 = self.damping2 * np.eye(6)
         self._y = np.zeros(6)
+        self._jacp, self._jacr = self._jac[:3], self._jac[3:]
+        self._err_p, self._err_r = self._err[:3], self._err[3:]
+        d = self.data  # views of the site's pose (the data's arrays never move)
+        self._site_pos = d.site_xpos[self.site]
+        self._site_mat = d.site_xmat[self.site]
+        self._site_mat3 = self._site_mat.reshape(3, 3)
 
     def pose(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Site position and rotation matrix at joint angles ``q``."""
@@ -75,24 +82,24 @@ class InverseKinematics:
         m, d, jac = self.model, self.data, self._jac
         mujoco.mju_mat2Quat(self._target_quat, rotation.ravel())
         q = q.copy()
+        JJt, err = self._JJt, self._err
         for _ in range(iterations):
             d.qpos[:] = q
             mujoco.mj_kinematics(m, d)
             mujoco.mj_comPos(m, d)
-            mujoco.mj_jacSite(m, d, jac[:3], jac[3:], self.site)
-            self._err[:3] = position - d.site_xpos[self.site]
-            mujoco.mju_mat2Quat(self._quat, d.site_xmat[self.site])
+            mujoco.mj_jacSite(m, d, self._jacp, self._jacr, self.site)
+            np.subtract(position, self._site_pos, out=self._err_p)
+            mujoco.mju_mat2Quat(self._quat, self._site_mat)
             mujoco.mju_subQuat(self._local, self._target_quat, self._quat)  # in the site frame
-            self._err[3:] = d.site_xmat[self.site].reshape(3, 3) @ self._local
-            JJt = self._JJt
+            np.matmul(self._site_mat3, self._local, out=self._err_r)
             np.matmul(jac, jac.T, out=JJt)
-            JJt.flat[::7] += self.damping2
+            np.add(JJt, self._damping2, out=JJt)
             if self.task is None:
                 null = k_null * (q_rest - q)
             else:
                 null = k_null * self.task.direction(q, q_rest, jac)
             mujoco.mju_cholFactor(JJt, 0.0)  # SPD: J J^T + lambda^2 I
-            mujoco.mju_cholSolve(self._y, JJt, self._err - jac @ null)
+            mujoco.mju_cholSolve(self._y, JJt, err - jac @ null)
             q += jac.T @ self._y + null
-            np.clip(q, self.lower, self.upper, out=q)
+            q.clip(self.lower, self.upper, out=q)
         return q

@@ -12,6 +12,7 @@ physics steps, each applying the surface's force (docs/equations.md §6,
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from operator import attrgetter
 from typing import Any
@@ -98,70 +99,69 @@ def simulate_arm(
     m_n = None  # the effective mass along the normal at first contact (R1)
     if probe is not None:
         probe.reset()
+    step1, step2, servo, tip_state = mujoco.mj_step1, mujoco.mj_step2, arm.servo, arm.tip_state
+    contact_force = surface.force
+
+    def push(y: float, v: float, k_e: float) -> float:
+        """The surface's force (lbf) at the tip's normal position and velocity, applied."""
+        nonlocal m_n
+        F = contact_force(y, v, k_e)
+        arm.apply_tip_force((0.0, -F, 0.0))
+        if m_n is None and F > 0:
+            m_n = arm.null_task.effective_mass(d.qpos)
+        return F
+
     k = 0
     try:
         for k in range(n):
             if progress is not None and not k % PROGRESS_SAMPLES:
                 progress(k * dt)
-            for j in range(arm.substeps):
-                mujoco.mj_step1(m, d)
-                pos, vel = arm.tip_state()
-                if j == 0:
-                    s_now = float(pos[0])
-                    k_e = (
-                        k_e_sched[k]
-                        if k_e_sched is not None
-                        else float(surface.stiffness(t[k], s_now))
-                    )
+            step1(m, d)  # the period's first physics step: sense, control, command
+            pos, vel = tip_state()
+            y, v = float(pos[1]), float(vel[1])
+            k_e = (
+                k_e_sched[k]
+                if k_e_sched is not None
+                else float(surface.stiffness(t[k], float(pos[0])))
+            )
+            if probe is None:
+                F = push(y, v, k_e)
+                F_task = -arm.measured_force()  # compressive force, task (world) axes
+                F_task[1] = F_meas = sensor.measure(float(F_task[1]))
+            else:
+                if carrier is not None:
+                    probe.center = carrier(t[k])
+                F, record = probe.sense(t[k], pos)
+                F_task = np.array([0.0, F, 0.0])
+                F_meas = F
+                extras.append(record)
+            if margin:
+                arm.null_task.force = max(F_meas, 0.0) * LBF
+            F_r_task[1] = F_r_list[k]
+            X_r[:] = s_r_list[k], y_r_list[k], z0
+            V[1] = v
+            y_c = float(cartesian.step(F_task, X_r, F_r=F_r_task, X_e=X_e, V=V, X=pos)[1])
+            if shaping is not None:
+                y_m, v_m = shaping.advance(y_m, v_m, y_c, 0.0)
+            else:
+                y_m = y_c
+            q_new = arm.reference(np.array([s_r_list[k], y_m, z0]), q_d, dt)
+            qd_d = (q_new - q_d) / dt
+            q_d = q_new
+            x, z = pos[0::2].tolist()
+            rows.append((y, v, y_c, stage.x_f, F, F_meas, k_e, x, z, arm.orientation_error()))
+            logged.append(signals(stage.state))
+            torques.append(arm.joint_torque)
+            attitude.append(arm.tool_quaternion())
+            servo(q_d, qd_d)
+            step2(m, d)
+            for _ in range(1, arm.substeps):  # the period's other physics steps
+                step1(m, d)
                 if probe is None:
-                    F = surface.force(float(pos[1]), float(vel[1]), k_e)
-                    arm.apply_tip_force((0.0, -F, 0.0))
-                    if m_n is None and F > 0:
-                        m_n = arm.null_task.effective_mass(d.qpos)
-                if j == 0:
-                    if probe is None:
-                        F_task = -arm.measured_force()  # compressive force, task (world) axes
-                        F_task[1] = F_meas = sensor.measure(float(F_task[1]))
-                    else:
-                        if carrier is not None:
-                            probe.center = carrier(t[k])
-                        F, record = probe.sense(t[k], pos)
-                        F_task = np.array([0.0, F, 0.0])
-                        F_meas = F
-                        extras.append(record)
-                    if margin:
-                        arm.null_task.force = max(F_meas, 0.0) * LBF
-                    F_r_task[1] = F_r_list[k]
-                    X_r[:] = s_r_list[k], y_r_list[k], z0
-                    V[1] = vel[1]
-                    y_c = cartesian.step(F_task, X_r, F_r=F_r_task, X_e=X_e, V=V, X=pos)[1]
-                    if shaping is not None:
-                        y_m, v_m = shaping.advance(y_m, v_m, y_c, 0.0)
-                    else:
-                        y_m = y_c
-                    q_new = arm.reference(np.array([s_r_list[k], y_m, z0]), q_d, dt)
-                    qd_d = (q_new - q_d) / dt
-                    q_d = q_new
-                    rows.append(
-                        (
-                            pos[1],
-                            vel[1],
-                            y_c,
-                            stage.x_f,
-                            F,
-                            F_meas,
-                            k_e,
-                            pos[0],
-                            pos[2],
-                            arm.orientation_error(),
-                        )
-                    )
-                    logged.append(signals(stage.state))
-                    torques.append(arm.joint_torque)
-                    attitude.append(arm.tool_quaternion())
-                arm.servo(q_d, qd_d)
-                mujoco.mj_step2(m, d)
-            if not np.isfinite(d.qacc).all():
+                    push(*arm.tip_normal(), k_e)
+                servo(q_d, qd_d)
+                step2(m, d)
+            if not math.isfinite(float(d.qacc.sum())):
                 raise NonFiniteInputError("joint accelerations are not finite")
     except NonFiniteError as exc:
         raise SimulationDivergedError(

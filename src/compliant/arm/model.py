@@ -25,7 +25,8 @@ class Arm:
     """The simulated arm: model, data, joint servo, IK, wrist sensor and tip force.
 
     The task frame is the world frame: ``y`` is the surface normal (positive into the
-    surface), ``x`` the tangent direction, ``z`` up.
+    surface), ``x`` the tangent direction, ``z`` up. ``data`` is the simulation's state:
+    change its contents, not the object (the per-step methods hold views of its arrays).
     """
 
     def __init__(
@@ -68,8 +69,14 @@ class Arm:
         self.rotation = np.array(
             [[1.0, 0.0, 0.0], [0.0, 0.0, 1.0], [0.0, -1.0, 0.0]]
         )  # tool z = +y
-        self._accel = np.zeros(m.nv)
+        self._accel, self._e, self._de = np.zeros(m.nv), np.zeros(m.nv), np.zeros(m.nv)
         self._jacp = np.zeros((3, m.nv))
+        d = self.data  # views the per-step methods read and write (its arrays never move)
+        self._tip_pos, self._tool_com = d.site_xpos[self.tip], d.xipos[self.tool]
+        self._qpos, self._qvel, self._bias, self._ctrl = d.qpos, d.qvel, d.qfrc_bias, d.ctrl
+        self._damping, self._wrench = m.dof_damping, d.xfrc_applied[self.tool]
+        self._tip_mat3, self._ft_mat3 = (d.site_xmat[s].reshape(3, 3) for s in (self.tip, self.ft))
+        self._sensed_force = d.sensordata[:3]
 
     def solve(
         self,
@@ -96,7 +103,7 @@ class Arm:
         tool keeps to its Cartesian path.
         """
         delta = self.solve(position_in, q_d, rotation=rotation) - q_d
-        largest = float(np.max(np.abs(delta)))
+        largest = float(np.abs(delta).max())
         limit = self.params.joint_speed * dt
         return q_d + (delta if largest <= limit else delta * (limit / largest))
 
@@ -129,21 +136,22 @@ class Arm:
 
     def tip_state(self) -> tuple[np.ndarray, np.ndarray]:
         """Tip position (in) and velocity (in/s); needs ``mj_step1`` (or forward) first."""
-        m, d = self.model, self.data
-        mujoco.mj_jacSite(m, d, self._jacp, None, self.tip)
-        return d.site_xpos[self.tip] / IN, (self._jacp @ d.qvel) / IN
+        mujoco.mj_jacSite(self.model, self.data, self._jacp, None, self.tip)
+        return self._tip_pos / IN, (self._jacp @ self._qvel) / IN
+
+    def tip_normal(self) -> tuple[float, float]:
+        """The tip's position and velocity along the normal ``y`` (in, in/s): what
+        :meth:`tip_state` gives there."""
+        mujoco.mj_jacSite(self.model, self.data, self._jacp, None, self.tip)
+        return float(self._tip_pos[1]) / IN, float(self._jacp[1] @ self._qvel) / IN
 
     def apply_tip_force(self, force_lbf: tuple[float, float, float] | np.ndarray) -> None:
         """An external force (lbf, world frame) at the tool tip, as a wrench at the tool's COM."""
-        d = self.data
-        f = np.asarray(force_lbf, dtype=float) * LBF
-        r = d.site_xpos[self.tip] - d.xipos[self.tool]
-        d.xfrc_applied[self.tool, :3] = f
-        d.xfrc_applied[self.tool, 3:] = (
-            r[1] * f[2] - r[2] * f[1],
-            r[2] * f[0] - r[0] * f[2],
-            r[0] * f[1] - r[1] * f[0],
-        )
+        fx, fy, fz = (float(v) * LBF for v in force_lbf)
+        px, py, pz = self._tip_pos.tolist()
+        cx, cy, cz = self._tool_com.tolist()
+        rx, ry, rz = px - cx, py - cy, pz - cz
+        self._wrench[:] = (fx, fy, fz, ry * fz - rz * fy, rz * fx - rx * fz, rx * fy - ry * fx)
 
     def measured_force(self) -> np.ndarray:
         """External force on the tool (lbf, world frame) from the wrist F/T sensor.
@@ -151,9 +159,7 @@ class Arm:
         The sensor reports the force of the wrist on the tool in its own frame; the
         external force is minus that, rotated to the world, with the tool's weight removed.
         """
-        d = self.data
-        R = d.site_xmat[self.ft].reshape(3, 3)
-        return -(R @ d.sensordata[:3] - self.tool_weight) / LBF
+        return -(self._ft_mat3 @ self._sensed_force - self.tool_weight) / LBF
 
     def carry(self, mass: float, com: np.ndarray) -> None:
         """Give the tool a load of ``mass`` (kg) centred at ``com`` (m, the tip's frame),
@@ -186,16 +192,21 @@ class Arm:
         ``tau = M (k_p (q_d - q) + k_d (q_d' - q')) + bias + damping q'``; dry friction is
         not compensated (stiction), torques saturate at the motors' limits.
         """
-        m, d = self.model, self.data
-        e = self.kp * (q_d - d.qpos) + self.kd * (qd_d - d.qvel)
-        mujoco.mj_mulM(m, d, self._accel, e)
-        tau = self._accel + d.qfrc_bias + m.dof_damping * d.qvel
-        d.ctrl[:] = tau / self.gear
+        e, de, accel = self._e, self._de, self._accel
+        np.subtract(q_d, self._qpos, out=e)
+        np.multiply(e, self.kp, out=e)
+        np.subtract(qd_d, self._qvel, out=de)
+        np.multiply(de, self.kd, out=de)
+        np.add(e, de, out=e)
+        mujoco.mj_mulM(self.model, self.data, accel, e)
+        np.add(accel, self._bias, out=accel)
+        np.multiply(self._damping, self._qvel, out=de)
+        np.add(accel, de, out=accel)
+        np.divide(accel, self.gear, out=self._ctrl)
 
     def orientation_error(self) -> float:
         """Angle (degrees) between the tool's orientation and the held one."""
-        R = self.data.site_xmat[self.tip].reshape(3, 3)
-        cos = (float(np.sum(R * self.rotation)) - 1.0) / 2.0
+        cos = (float((self._tip_mat3 * self.rotation).sum()) - 1.0) / 2.0
         return math.degrees(math.acos(min(1.0, max(-1.0, cos))))
 
     def tool_quaternion(self) -> np.ndarray:
