@@ -1,7 +1,10 @@
 """Benchmark: the compiled campaign engine against a bare numpy loop and the scalar loop,
-and campaigns of 10,000 and 100,000 runs of 5 s end to end (1,000,000 with --million).
+campaigns of 10,000 and 100,000 runs of 5 s end to end (1,000,000 with --million), the
+same 100,000 over two axes (stiffness and alpha), and with --arm the arm's campaign
+``arm-stability`` (1,000 runs of the 7-DOF arm's closed loop) beside one arm run and its
+MuJoCo model stepped bare.
 
-Run ``python benchmarks/bench_engine.py [--million]``. Everything is measured side by
+Run ``python benchmarks/bench_engine.py [--million] [--arm]``. Everything is measured side by
 side in one run (best of a few repeats), so the ratios are what to read on a noisy
 machine. The loops measured in this process run on one core (as a campaign's worker
 does, :mod:`compliant.campaign.cores`); the campaigns use every core. Prints Markdown
@@ -94,21 +97,38 @@ name = "bench-{runs}"
 duration = 5.0
 chunk_size = {chunk}
 [axes."environment.k_en"]
-log = [1.0, 150.0, {runs}]
+log = [1.0, 150.0, {stiffnesses}]
+{second}
 [[controllers]]
 name = "adaptive PI"
 scenario = "paper-6.1"
 set = ["environment.changes=[]"]
 """
 
+#: The two-axis campaign's second axis: (72)'s alpha, 100 values.
+ALPHA = '[axes."controller.alpha"]\nlog = [1.0e-5, 1.0e-3, 100]'
 
-def campaign(runs: int, chunk: int) -> tuple[float, float]:
-    """``compliant campaign ... --workers 2`` of ``runs`` runs of 5 s: wall time (s) and
-    the largest resident memory of a worker or the command (MB)."""
+
+def campaign(runs: int, chunk: int, two_axes: bool = False) -> tuple[float, float]:
+    """``compliant campaign ... --workers 2`` of ``runs`` runs of 5 s (over stiffness, or
+    over stiffness and ``alpha``): wall time (s) and the largest resident memory of a
+    worker or the command (MB)."""
+    stiffnesses = runs // 100 if two_axes else runs
+    text = CAMPAIGN.format(
+        runs=runs, chunk=chunk, stiffnesses=stiffnesses, second=ALPHA if two_axes else ""
+    )
+    return _campaign_command(text)
+
+
+def _campaign_command(spec_text: str) -> tuple[float, float]:
+    """Time ``compliant campaign SPEC --workers 2`` end to end (s, largest process MB):
+    ``spec_text`` a campaign file's text or a built-in campaign's name."""
     with tempfile.TemporaryDirectory() as tmp:
-        spec = Path(tmp) / "bench.toml"
-        spec.write_text(CAMPAIGN.format(runs=runs, chunk=chunk))
-        command = [sys.executable, "-m", "compliant.cli", "campaign", str(spec)]
+        spec = spec_text
+        if "\n" in spec_text:
+            spec = str(Path(tmp) / "bench.toml")
+            Path(spec).write_text(spec_text)
+        command = [sys.executable, "-m", "compliant.cli", "campaign", spec]
         command += ["--out", str(Path(tmp) / "out"), "--workers", "2"]
         start = time.perf_counter()
         subprocess.run(command, check=True, capture_output=True)
@@ -120,6 +140,9 @@ def campaign(runs: int, chunk: int) -> tuple[float, float]:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--million", action="store_true", help="also 1,000,000 runs")
+    parser.add_argument(
+        "--arm", action="store_true", help="also arm-stability (1,000 arm runs, ~10 min)"
+    )
     args = parser.parse_args()
     samples = load("paper-6.1").samples
     every = cores()
@@ -157,13 +180,35 @@ def main() -> None:
         "| loop-samples/s | ratio to bare |"
     )
     print("|---|---|---|---|---|")
-    for runs, chunk in sizes:
-        wall, peak = campaign(runs, chunk)
+    for runs, chunk, two_axes in [(r, c, False) for r, c in sizes] + [(100_000, 10_000, True)]:
+        wall, peak = campaign(runs, chunk, two_axes)
         per = wall / (runs * samples)
+        axes = "stiffness x alpha" if two_axes else "stiffness"
         print(
-            f"| {runs:,} runs (chunks of {chunk:,}; largest process {peak:.0f} MB) | "
-            f"{wall:.1f} | {per * 1e9:.1f} | {1 / per:.2e} | {per / reference:.2f} |"
+            f"| {runs:,} runs over {axes} (chunks of {chunk:,}; largest process {peak:.0f} MB)"
+            f" | {wall:.1f} | {per * 1e9:.1f} | {1 / per:.2e} | {per / reference:.2f} |"
         )
+    if args.arm:
+        arm_campaign()
+
+
+def arm_campaign() -> None:
+    """The built-in ``arm-stability`` (1,000 runs of paper-6.2-arm, 5 s each) end to end,
+    beside one run of it and its model stepped bare (``mj_step``), in this process."""
+    from bench_compliant import bare_mj_step
+
+    arm = load("paper-6.2-arm")
+    one = best(lambda: run(arm))
+    bare, steps = bare_mj_step(arm)
+    wall, peak = _campaign_command("arm-stability")
+    print("\n| paper-6.2-arm, 5 s simulated | s wall | ratio to bare mj_step |\n|---|---|---|")
+    print(f"| bare mj_step of its model, {steps:,} steps, one core | {bare:.3f} | 1.00 |")
+    print(f"| one run (compliant run), one core | {one:.3f} | {one / bare:.1f} |")
+    print(
+        f"| arm-stability: 1,000 runs, --workers 2 (largest process {peak:.0f} MB), "
+        f"per run | {wall / 1000:.3f} | {wall / 1000 / bare:.1f} |"
+    )
+    print(f"\narm-stability, 1,000 runs end to end: {wall:.0f} s ({wall / 60:.1f} min)")
 
 
 if __name__ == "__main__":

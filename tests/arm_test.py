@@ -6,9 +6,10 @@ import pytest
 
 from compliant.arm import IN, LBF, Arm, ArmParams
 from compliant.arm.loop import simulate_arm
+from compliant.campaign import load_campaign
 from compliant.control import PID, PIDParams
 from compliant.models import ForceSensor, ForceSensorParams, Surface, SurfaceParams
-from compliant.scenarios import load, run
+from compliant.scenarios import load, run, with_values
 
 DT = 1e-3
 
@@ -135,3 +136,23 @@ def test_the_tools_recorded_pose_agrees_with_its_orientation_error():
     # about sqrt(2 eps) rad (1e-6 degrees): the tolerance is that
     np.testing.assert_allclose(angle, r["orientation_error"], atol=5e-6)
     assert r["orientation_error"].max() > 1e-4  # it moved: the check compares something
+
+
+def test_arm_stability_is_a_thousand_arm_runs_and_its_map_holds_at_one_point():
+    """The built-in arm campaign (docs/campaigns.md): 1,000 runs of paper-6.2-arm over 50
+    stiffnesses and 20 values of beta's adaptation gain lambda1 (73). At one point of its
+    map, 910 lb/in: a slow adaptation (lambda1 = 1.1e-5) holds the contact without an
+    oscillation, the paper's order of gain (1.4e-3) oscillates (ripple 17 lb p-p)."""
+    campaign = load_campaign("arm-stability")
+    runs = campaign.runs()
+    assert len(runs) == 1000 and set(runs["controller"]) == {"MRAC compliance"}
+    assert runs["environment.k_en"].nunique() == 50 and runs["controller.lambda1"].nunique() == 20
+    base = with_values(
+        load("paper-6.2-arm"), {"environment.changes": [], "environment.k_en": 910.298178}
+    )
+    for lambda1, stable in ((1.12884e-05, True), (1.43845e-03, False)):
+        r = run(with_values(base, {"controller.lambda1": lambda1}))
+        error = r["F"] - r["F_target"]
+        ripple = np.ptp(error[int(0.8 * len(error)) :])
+        assert bool(ripple < 5.0) is stable, (lambda1, ripple)  # lb, of a 10 lb target
+        assert r.summary()["stable"] is stable, lambda1

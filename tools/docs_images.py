@@ -53,6 +53,7 @@ COMMANDS: dict[str, list[str] | None] = {
     "uniform-5": ["campaign", "uniformity-5-decades", "--workers", "2", "--out", "{out}"],
     "impact": ["campaign", "impact-null-space", "--workers", "2", "--out", "{out}"],
     "limit": ["campaign", "stiffness-limit-null-space", "--workers", "2", "--out", "{out}"],
+    "arm-stability": ["campaign", "arm-stability", "--workers", "2", "--out", "{out}"],
     "uniform": ["run", "uniform", "--out", "{out}"],
     "uniform-arm": ["run", "uniform-arm", "--out", "{out}"],
     "robot": [
@@ -103,6 +104,7 @@ IMAGES = {
     "uniform-5-decades-stability.png": ("uniform-5", "stability.png"),
     "impact-null-space-metrics.png": ("impact", "metrics.png"),
     "stiffness-limit-null-space.png": ("limit", "stability.png"),
+    "arm-stability.png": ("arm-stability", "stability.png"),
     "uniform.png": ("uniform", "figure.png"),
     "uniform-arm-10.png": ("uniform-arm", "figure-k_en=10.png"),
     "uniform-arm-10000.png": ("uniform-arm", "figure-k_en=10000.png"),
@@ -116,6 +118,7 @@ SLOW = {
     "uniform-5",
     "impact",
     "limit",
+    "arm-stability",
     "uniform-arm",
     "robot",
     "wipe-arm",
