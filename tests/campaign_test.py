@@ -432,12 +432,14 @@ def test_a_large_campaign_is_drawn_thinned_and_looks_the_same(tmp_path, plot, sp
     assert a.shape == b.shape
     assert (np.abs(a - b).max(axis=-1) > 0.25).sum() < 400  # 320: the band's last column
     x, marked = figures._marked(results, "environment.k_en")
-    assert np.array_equal(x, k) and np.array_equal(marked, stable)  # not thinned: all drawn
+    settled = np.where(stable, figures.SETTLED, figures.UNSTABLE)  # every run settles
+    assert np.array_equal(x, k) and np.array_equal(marked, settled)  # not thinned: all drawn
     monkeypatch.undo()
     x, marked = figures._marked(results, "environment.k_en")
     buckets = figures._buckets(k, figures.DRAWN)
     alone = next(i for i, b in enumerate(buckets) if n // 3 in b)
-    assert len(x) == len(buckets) <= figures.DRAWN and not marked[alone]  # drawn whole, hidden
+    assert len(x) == len(buckets) <= figures.DRAWN  # drawn whole, hidden
+    assert marked[alone] == figures.UNSTABLE
 
 
 def test_a_local_cluster_starts_its_workers_with_one_thread_libraries(small, tmp_path, monkeypatch):
@@ -511,3 +513,29 @@ def test_chunks_of_another_version_are_refused_and_said_so(small, tmp_path, monk
     monkeypatch.setattr(runner, "__version__", "0.0.0+another")
     with pytest.raises(ScenarioError, match="another version of compliant"):
         run_campaign(small, tmp_path)
+
+
+def test_a_stability_map_tells_a_settled_run_from_one_still_under_way():
+    """Three marks: unstable, stable but not settled by the run's end (settling time inf:
+    a slow transient, as MRAC's on the arm with a slow adaptation), settled; a thinned
+    bucket takes its worst run's."""
+    from compliant.campaign import figures
+
+    runs = pd.DataFrame(
+        {
+            "k": [1.0, 2.0, 3.0, 4.0],
+            "stable": [True, True, False, True],
+            "settling_time": [0.5, math.inf, math.inf, 4.9],
+        }
+    )
+    x, mark = figures._marked(runs, "k")
+    assert x.tolist() == [1.0, 2.0, 3.0, 4.0]
+    S, U, X = figures.SETTLED, figures.UNSETTLED, figures.UNSTABLE
+    assert mark.tolist() == [S, U, X, S] and len({S, U, X}) == 3
+    k = np.arange(1, 10 * figures.DRAWN + 1, dtype=float)
+    last = figures._buckets(k, figures.DRAWN)[-1]  # many runs: its marker is its middle run's
+    settling = np.ones(len(k))
+    settling[last[0]] = math.inf  # one run of the bucket, not the middle one
+    many = pd.DataFrame({"k": k, "stable": True, "settling_time": settling})
+    _, thinned = figures._marked(many, "k")
+    assert len(last) > 2 and thinned[-1] == U and set(thinned[:-1].tolist()) == {S}

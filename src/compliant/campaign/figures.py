@@ -54,16 +54,24 @@ def _thinned(x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return x[kept], y[kept]
 
 
+#: A stability map's marks: unstable, stable but not settled within the run (the force
+#: outside its 2 % band at the end: a slow transient, a drift or a steady offset), settled.
+UNSTABLE, UNSETTLED, SETTLED = 0, 1, 2
+MARK_COLOURS = np.array(["tab:red", "gold", "tab:green"])
+
+
 def _marked(group: pd.DataFrame, axis: str) -> tuple[np.ndarray, np.ndarray]:
-    """A row's runs: ``(x, stable)``; of more than ``DRAWN`` runs, one marker a bucket
-    (at its middle run), red (unstable) where one of its runs is."""
+    """A row's runs: ``(x, mark)`` (``UNSTABLE``, ``UNSETTLED``, ``SETTLED``); of more
+    than ``DRAWN`` runs, one marker a bucket (at its middle run), its worst run's mark."""
+    g = group if len(group) <= DRAWN else group.sort_values(axis)
+    x = g[axis].to_numpy()
+    settled = np.isfinite(g["settling_time"].to_numpy(dtype=float))
+    mark = np.where(g["stable"].to_numpy(), np.where(settled, SETTLED, UNSETTLED), UNSTABLE)
     if len(group) <= DRAWN:
-        return group[axis].to_numpy(), group["stable"].to_numpy()
-    g = group.sort_values(axis)
-    x, stable = g[axis].to_numpy(), g["stable"].to_numpy()
+        return x, mark
     buckets = _buckets(x, DRAWN)
     return np.array([x[b[len(b) // 2]] for b in buckets]), np.array(
-        [stable[b].all() for b in buckets]
+        [mark[b].min() for b in buckets]
     )
 
 
@@ -162,24 +170,22 @@ def plot_stability_map(
     units: str = "in, s, lbf",
     others: tuple[str, ...] = (),
 ) -> Path:
-    """Stable (green) and unstable (red) runs: controllers (and the values of ``others``)
-    against ``axis``."""
+    """Settled (green), stable but not settled within the run (yellow) and unstable (red)
+    runs: controllers (and the values of ``others``) against ``axis``."""
     series = _series(results, others, units)
     fig, ax = plt.subplots(figsize=(9.0, 0.6 * len(series) + 1.6))
     for i, (_, _, _, g) in enumerate(series):
-        x, stable = _marked(g, axis)
-        ax.scatter(
-            x,
-            np.full(len(x), i),
-            c=np.where(stable, "tab:green", "tab:red"),
-            s=12,
-            marker="s",
-        )
+        x, mark = _marked(g, axis)
+        ax.scatter(x, np.full(len(x), i), c=MARK_COLOURS[mark], s=12, marker="s")
     ax.set_yticks(range(len(series)), [label for label, *_ in series])
     if _logarithmic(results[axis]):
         ax.set_xscale("log")
     ax.set_xlabel(quantity(axis, units))
-    ax.set_title(f"{title} (green: stable, red: unstable)", fontsize=10)
+    ax.set_title(title, fontsize=10, pad=24)
+    marks = ("unstable", "stable, not settled at the end", "settled within 2 %")
+    for colour, label in zip(MARK_COLOURS, marks, strict=True):
+        ax.scatter([], [], c=colour, s=12, marker="s", label=label)
+    ax.legend(loc="lower center", bbox_to_anchor=(0.5, 1.0), ncol=3, fontsize=8, frameon=False)
     ax.grid(True, axis="x", which="both", alpha=0.3)
     fig.tight_layout()
     anatomy.save(fig, path, dpi=110)
