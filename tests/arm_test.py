@@ -101,6 +101,26 @@ def test_sensor_reports_the_applied_wrench():
     assert np.max(np.abs(d.qvel)) < 1e-3  # held at rest
 
 
+def test_the_tip_along_the_normal_is_the_tip_states_to_the_bit():
+    """The loop's second physics step of a period reads the tip along the normal only
+    (``tip_normal``): the same numbers as the whole state's, every bit (a row of the
+    Jacobian times the velocities rounds otherwise on some CPUs' BLAS), on a moving arm;
+    and the data the per-step methods hold views of cannot be replaced."""
+    arm = Arm(ArmParams(), DT)
+    q = arm.start(np.array([0.0, -25.0, 40.0]))
+    m, d = arm.model, arm.data
+    rng = np.random.default_rng(2)
+    for _ in range(200):
+        mujoco.mj_step1(m, d)
+        pos, vel = arm.tip_state()
+        assert arm.tip_normal() == (float(pos[1]), float(vel[1]))
+        arm.servo(q + rng.normal(0.0, 0.01, m.nv), np.zeros(m.nv))
+        mujoco.mj_step2(m, d)
+    assert np.max(np.abs(d.qvel)) > 1e-3  # it moved
+    with pytest.raises(AttributeError):
+        arm.data = mujoco.MjData(m)
+
+
 def test_two_runs_are_bit_identical_and_tell_their_progress():
     a = run(load("paper-6.2-arm", ["duration=4.2"]))
     told = []

@@ -539,3 +539,5 @@ def test_a_stability_map_tells_a_settled_run_from_one_still_under_way():
     many = pd.DataFrame({"k": k, "stable": True, "settling_time": settling})
     _, thinned = figures._marked(many, "k")
     assert len(last) > 2 and thinned[-1] == U and set(thinned[:-1].tolist()) == {S}
+    no_times = runs.drop(columns="settling_time")  # results of a user's own: two marks
+    assert figures._marked(no_times, "k")[1].tolist() == [S, S, X, S]

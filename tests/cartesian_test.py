@@ -57,3 +57,23 @@ def test_an_avoidance_axis_keeps_the_admittance_sign():
     cart = CartesianCompliance({"y": CollisionAvoidance(PID(PIDParams(DT, 0.5, 0.0)), F_T=5.0)})
     X_c = cart.step(np.array([0.0, 8.0, 0.0]), np.zeros(3))
     assert X_c[1] == pytest.approx(0.5 * (5.0 - 8.0))  # x_c = x_r + x_f: away from the object
+
+
+def test_arrays_of_loops_step_as_each_loop_alone():
+    """Inputs of shape (3, n), n independent loops: each loop's command is the one it has
+    stepped alone (one loop's inputs are handed to the laws as floats, n loops' as
+    arrays)."""
+    rng = np.random.default_rng(5)
+    n = 4
+    batch = CartesianCompliance({"y": AdaptivePI(AdaptivePIParams(DT, 0.004, 0.1, 1e-4))})
+    alone = [
+        CartesianCompliance({"y": AdaptivePI(AdaptivePIParams(DT, 0.004, 0.1, 1e-4))})
+        for _ in range(n)
+    ]
+    F_r = np.tile([[0.0], [10.0], [0.0]], (1, n))
+    for _ in range(30):
+        F, X_r = rng.uniform(0, 20, (3, n)), rng.uniform(-1, 1, (3, n))
+        X_c = batch.step(F, X_r, F_r=F_r)
+        assert X_c.shape == (3, n)
+        for i, c in enumerate(alone):
+            np.testing.assert_array_equal(X_c[:, i], c.step(F[:, i], X_r[:, i], F_r=F_r[:, i]))

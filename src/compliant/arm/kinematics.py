@@ -37,7 +37,6 @@ class InverseKinematics:
         self.model = model
         self.data = mujoco.MjData(model)
         self.site = model.site(site).id
-        self.damping2 = damping * damping
         self.null_gain = null_gain
         self.task = None if task is None or task.posture_only else task
         self.lower = model.jnt_range[:, 0].copy()
@@ -48,7 +47,7 @@ class InverseKinematics:
         self._err = np.zeros(6)
         self._local = np.zeros(3)
         self._JJt = np.zeros((6, 6))
-        self._damping2 = self.damping2 * np.eye(6)
+        self._damping2 = damping * damping * np.eye(6)  # lambda^2 I
         self._y = np.zeros(6)
         self._jacp, self._jacr = self._jac[:3], self._jac[3:]
         self._err_p, self._err_r = self._err[:3], self._err[3:]

@@ -26,7 +26,7 @@ class Arm:
 
     The task frame is the world frame: ``y`` is the surface normal (positive into the
     surface), ``x`` the tangent direction, ``z`` up. ``data`` is the simulation's state:
-    change its contents, not the object (the per-step methods hold views of its arrays).
+    its contents change, never the object (the per-step methods hold views of its arrays).
     """
 
     def __init__(
@@ -44,7 +44,7 @@ class Arm:
             )
         self.substeps = round(ratio)
         self.params = params
-        self.data = mujoco.MjData(m)
+        self._data = mujoco.MjData(m)
         self.tip = m.site("tip").id
         self.ft = m.site("ft").id
         self.tool = m.body("tool").id
@@ -77,6 +77,11 @@ class Arm:
         self._damping, self._wrench = m.dof_damping, d.xfrc_applied[self.tool]
         self._tip_mat3, self._ft_mat3 = (d.site_xmat[s].reshape(3, 3) for s in (self.tip, self.ft))
         self._sensed_force = d.sensordata[:3]
+
+    @property
+    def data(self) -> mujoco.MjData:
+        """The simulation's state (read-only: the per-step methods hold views of it)."""
+        return self._data
 
     def solve(
         self,
@@ -143,7 +148,8 @@ class Arm:
         """The tip's position and velocity along the normal ``y`` (in, in/s): what
         :meth:`tip_state` gives there."""
         mujoco.mj_jacSite(self.model, self.data, self._jacp, None, self.tip)
-        return float(self._tip_pos[1]) / IN, float(self._jacp[1] @ self._qvel) / IN
+        velocity = self._jacp @ self._qvel  # the whole product: its row rounds as tip_state's
+        return float(self._tip_pos[1]) / IN, float(velocity[1]) / IN
 
     def apply_tip_force(self, force_lbf: tuple[float, float, float] | np.ndarray) -> None:
         """An external force (lbf, world frame) at the tool tip, as a wrench at the tool's COM."""

@@ -54,8 +54,9 @@ def _thinned(x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return x[kept], y[kept]
 
 
-#: A stability map's marks: unstable, stable but not settled within the run (the force
-#: outside its 2 % band at the end: a slow transient, a drift or a steady offset), settled.
+#: A stability map's marks: not stable (unstable, or undecided: ``judge`` is not True),
+#: stable but not settled within the run (the force outside its 2 % band at the end: a slow
+#: transient, a drift or a steady offset), settled.
 UNSTABLE, UNSETTLED, SETTLED = 0, 1, 2
 MARK_COLOURS = np.array(["tab:red", "gold", "tab:green"])
 
@@ -65,7 +66,8 @@ def _marked(group: pd.DataFrame, axis: str) -> tuple[np.ndarray, np.ndarray]:
     than ``DRAWN`` runs, one marker a bucket (at its middle run), its worst run's mark."""
     g = group if len(group) <= DRAWN else group.sort_values(axis)
     x = g[axis].to_numpy()
-    settled = np.isfinite(g["settling_time"].to_numpy(dtype=float))
+    settling = g["settling_time"] if "settling_time" in g else pd.Series(0.0, index=g.index)
+    settled = np.isfinite(settling.to_numpy(dtype=float))  # results without it: all settled
     mark = np.where(g["stable"].to_numpy(), np.where(settled, SETTLED, UNSETTLED), UNSTABLE)
     if len(group) <= DRAWN:
         return x, mark
@@ -170,8 +172,9 @@ def plot_stability_map(
     units: str = "in, s, lbf",
     others: tuple[str, ...] = (),
 ) -> Path:
-    """Settled (green), stable but not settled within the run (yellow) and unstable (red)
-    runs: controllers (and the values of ``others``) against ``axis``."""
+    """Settled (green), stable but not settled within the run (yellow) and not stable
+    (red: unstable or undecided) runs: controllers (and the values of ``others``) against
+    ``axis``."""
     series = _series(results, others, units)
     fig, ax = plt.subplots(figsize=(9.0, 0.6 * len(series) + 1.6))
     for i, (_, _, _, g) in enumerate(series):
@@ -181,13 +184,13 @@ def plot_stability_map(
     if _logarithmic(results[axis]):
         ax.set_xscale("log")
     ax.set_xlabel(quantity(axis, units))
-    ax.set_title(title, fontsize=10, pad=24)
-    marks = ("unstable", "stable, not settled at the end", "settled within 2 %")
+    ax.set_title(title, fontsize=10)
+    marks = ("unstable or undecided", "stable, not settled at the end", "settled within 2 %")
     for colour, label in zip(MARK_COLOURS, marks, strict=True):
         ax.scatter([], [], c=colour, s=12, marker="s", label=label)
-    ax.legend(loc="lower center", bbox_to_anchor=(0.5, 1.0), ncol=3, fontsize=8, frameon=False)
+    fig.legend(loc="upper center", ncol=3, fontsize=8, frameon=False)  # over the whole width
     ax.grid(True, axis="x", which="both", alpha=0.3)
-    fig.tight_layout()
+    fig.tight_layout(rect=(0, 0, 1, 1 - 0.3 / fig.get_figheight()))
     anatomy.save(fig, path, dpi=110)
     plt.close(fig)
     return Path(path)

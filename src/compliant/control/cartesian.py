@@ -83,10 +83,10 @@ class CartesianCompliance:
         V = self._zero if V is None else V
         X = X_r if X is None else X
         X_c = np.array(X_r, dtype=float)
-        # the laws step floats (their scalar path), not numpy scalars
-        F, F_r, X_r, V, X_e, X = (
-            np.asarray(a, dtype=float).tolist() for a in (F, F_r, X_r, V, X_e, X)
-        )
+        if np.ndim(F) == 1:  # one loop: the laws step floats (their scalar path), not numpy's
+            F, F_r, X_r, V, X_e, X = (
+                np.asarray(a, dtype=float).tolist() for a in (F, F_r, X_r, V, X_e, X)
+            )
         for i, stage in self._index:
             X_c[i] = stage.step(
                 F[i], F_r=F_r[i], x_r=X_r[i], v=V[i], x_e=X_e[i], x=X[i], counter=counter
