@@ -12,7 +12,6 @@ physics steps, each applying the surface's force (docs/equations.md §6,
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable
 from operator import attrgetter
 from typing import Any
@@ -161,7 +160,7 @@ def simulate_arm(
                     push(*arm.tip_normal(), k_e)
                 servo(q_d, qd_d)
                 step2(m, d)
-            if not math.isfinite(float(d.qacc.sum())):
+            if not np.isfinite(d.qacc).all():
                 raise NonFiniteInputError("joint accelerations are not finite")
     except NonFiniteError as exc:
         raise SimulationDivergedError(
