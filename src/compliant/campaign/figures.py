@@ -85,8 +85,15 @@ def _logarithmic(values: pd.Series) -> bool:
 
 
 def _shown(value: object) -> str:
-    """A value of an axis in a label: ``:g`` for a number, else as it is."""
-    return f"{value:g}" if isinstance(value, int | float | np.number) else str(value)
+    """A value of an axis in a label: three significant digits for a number (a log grid's
+    ``0.00615848`` is ``0.00616``), else as it is."""
+    return f"{value:.3g}" if isinstance(value, int | float | np.number) else str(value)
+
+
+def _value_said(quantity_said: str, value: object) -> str:
+    """``name = value unit`` from a quantity's ``name (unit)``."""
+    name, _, unit = quantity_said.partition(" (")
+    return f"{name} = {_shown(value)} {unit[:-1]}".rstrip()
 
 
 def _series(
@@ -102,8 +109,7 @@ def _series(
         for s, (values, runs) in enumerate(group.groupby(list(others), sort=True)):
             values = values if isinstance(values, tuple) else (values,)
             said = ", ".join(
-                f"{quantity(k, units).split(' (')[0]} {_shown(v)}"
-                for k, v in zip(others, values, strict=True)
+                _value_said(quantity(k, units), v) for k, v in zip(others, values, strict=True)
             )
             out.append((f"{controller} ({said})", c, s, runs))
     return out

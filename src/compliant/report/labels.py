@@ -45,6 +45,7 @@ _KEYS = {
     "dt": ("control period", "s"),
     "reference.approach_speed": ("approach speed", "{L}/s"),
     "controller.k_i": ("integral gain $k_i$", "{L}/({F} s)"),
+    "controller.lambda1": (r"$\beta$'s adaptation gain $\lambda_1$", "{L}/({F}$^3$ s)"),
 }
 
 
