@@ -51,7 +51,8 @@ def assert_same_runs(scenarios, atol=1e-9):
             assert out["fault_sample"][i] == faults[0]["sample"], scenario.name
         for name in RECORDED:
             np.testing.assert_allclose(out[name][:, i], scalar[name], rtol=0, atol=atol)
-        expected = metrics(scalar["t"], scalar["F"], scalar["F_target"])
+        jump = scalar.meta["force_jump"]
+        expected = metrics(scalar["t"], scalar["F"], scalar["F_target"], jump=jump)
         for name, value in expected.items():
             got = out[name][i]
             if isinstance(value, bool):
@@ -297,3 +298,14 @@ def test_without_fused_multiply_add_the_engine_is_the_scalar_loop_to_the_bit():
         difference, compiled, scalar = line.split()
         assert float(difference) == 0.0
         assert compiled == scalar
+
+
+def test_a_jump_that_does_not_keep_the_force_is_judged_alike_by_both():
+    """The uniform law on 100 lb/in turning 100 times stiffer at the same depth: the
+    streaming metrics allow the surface's own jump (force_jump) as metrics() does, so the
+    run the scalar loop calls stable the engine does too (999.9 lb at the jump, beyond 10
+    times the setpoint)."""
+    values = {"duration": 6.0, "environment.changes": [], "environment.jump_time": 2.0}
+    values |= {"environment.jump_ratio": 100.0, "environment.keep_force": False}
+    out = assert_same_runs([with_values(load("uniform"), values)], TOLERANCE["uniform"])
+    assert bool(out["stable"][0]) and out["peak_force"][0] > 100.0

@@ -215,3 +215,30 @@ def test_a_fault_plan_is_the_injector_s_own_draws():
     for late in ({"delay": 2}, {"jitter": 1}, {"bursts": ((0.1, 0.2, 1.0),)}):
         with pytest.raises(ValueError, match="draw on the run"):
             FaultInjector(replace(params, **late), 0.001).plan(10)
+
+
+def test_force_jump_is_the_largest_change_of_force_the_surface_makes_at_once():
+    """A change of stiffness in time that does not keep the force multiplies it by the rise
+    (the largest from one stiffness to the next: a fall multiplies it by less than 1);
+    strips side by side by the stiffest over the softest; nothing else changes it."""
+    from compliant.models import force_jump
+
+    assert force_jump(SurfaceParams(k_en=100.0)) == 1.0
+    assert force_jump(SurfaceParams(k_en=100.0, jump_time=5.0, jump_ratio=100.0)) == 100.0
+    assert force_jump(SurfaceParams(k_en=100.0, jump_time=5.0, jump_ratio=0.01)) == 1.0
+    kept = SurfaceParams(k_en=100.0, jump_time=5.0, jump_ratio=100.0, keep_force=True)
+    assert force_jump(kept) == 1.0
+    changes = ((5.0, 25.0), (2.0, 400.0))  # 100 -> 400 at 2 s (x4), -> 25 at 5 s
+    assert force_jump(SurfaceParams(k_en=100.0, changes=changes)) == 4.0
+    assert force_jump(SurfaceParams(k_en=100.0, changes=changes, keep_force=True)) == 1.0
+    strips = ((0.0, 1.0, 1e3), (1.0, 2.0, 10.0))
+    assert force_jump(SurfaceParams(k_en=100.0, strips=strips)) == 100.0
+    assert force_jump(SurfaceParams(k_en=1e4, strips=strips, keep_force=True)) == 1e3
+    assert force_jump(SurfaceParams(k_en=100.0, strips=strips, strip_width=0.01)) == 1.0
+    loops = SurfaceParams(
+        k_en=np.array([100.0, 10.0]),
+        jump_time=1.0,
+        jump_ratio=np.array([10.0, 0.5]),
+        keep_force=np.array([False, False]),
+    )
+    np.testing.assert_array_equal(force_jump(loops), [10.0, 1.0])

@@ -267,3 +267,30 @@ def test_the_sampled_loop_tolerates_the_stiffness_ratio_docs_uniformity_states(d
         assert 0.99 * stated <= 10**lo <= 1.13 * stated
     told = UniformParams(dt=dt, K_m=K_M, b=B, a=A, k_min=1.0, k_max=1e5, delay=delay)
     assert 0.99 * stated <= ratio_bound(told) <= 1.13 * stated  # what (U2h) holds above
+
+
+def test_sliding_onto_a_material_100_times_stiffer_is_stable_and_reached():
+    """Issue 26, case 5: 100 lb/in turning 100 times stiffer at 10 s at the same depth (not
+    force-continuous): the force is x100 within a sample (999.9 lb against 10), which no
+    controller can answer before it happens; the verdict allows the surface's own jump
+    (``force_jump``, 100 here) and judges the loop on what it does after: back on its
+    setpoint, stable and reached. Measured here, not required by the verdict: contact lost
+    for 0.27 s, back within 5% 2.5 s after the jump."""
+    sets = ["environment.k_en=100", "environment.jump_ratio=100.0", "environment.jump_time=10.0"]
+    r = run(load("uniform", [*ISSUE_26, *sets, "environment.keep_force=false"]))
+    verdict = r.summary()["verdict"]
+    assert verdict["stable"] and verdict["reached"], verdict["problems"]
+    assert r.meta["force_jump"] == 100.0
+    assert np.max(r["F"]) > 10 * 10.0  # beyond the bound of a surface that keeps its force
+    after = r.t > 13.0
+    assert np.all(np.abs(r["F"][after] - 10.0) < 0.5)
+
+
+def test_the_paper_pi_beyond_its_stiffness_limit_is_unstable_after_such_a_jump():
+    """The verdict's allowance for a surface's jump does not hide a loop that the jump
+    destabilises: paper-6.1's PI (stable below 169 lb/in) after 100 -> 10,000 lb/in at the
+    same depth oscillates on and is judged unstable."""
+    sets = ["environment.changes=[]", "environment.jump_ratio=100.0", "environment.jump_time=2.5"]
+    r = run(load("paper-6.1", [*sets, "environment.keep_force=false"]))
+    assert r.meta["force_jump"] == 100.0
+    assert r.summary()["verdict"]["stable"] is False

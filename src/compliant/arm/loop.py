@@ -23,7 +23,7 @@ from .._numeric import NonFiniteError, NonFiniteInputError
 from ..control.base import Compensator
 from ..control.cartesian import CartesianCompliance
 from ..control.stage import ControlStage, as_stage
-from ..models import ForceSensor, FreeSpace, ServoAxis, ServoAxisParams, Surface
+from ..models import ForceSensor, FreeSpace, ServoAxis, ServoAxisParams, Surface, force_jump
 from ..sim import Result
 from ..sim.loop import (
     PROGRESS_SAMPLES,
@@ -195,6 +195,7 @@ def simulate_arm(
         "peak_torque_ratio": float(np.max(np.abs(tau) / arm.torque_limit)),
         "null_space": arm.params.null_space,
         "effective_mass": arm.null_task.effective_mass(d.qpos) if m_n is None else m_n,
+        "force_jump": float(force_jump(surface.params)),
     }
     return Result(columns, {**info, **(meta or {})})
 

@@ -225,7 +225,8 @@ def _run_one_by_one(campaign: Campaign, runs: pd.DataFrame) -> pd.DataFrame:
             rows.append({**r, "stable": False, "faults": 0})
             continue
         c = result.columns
-        row = {**r, **metrics(c["t"], c["F"], c["F_target"], contact=contact)}
+        jump = float(result.meta.get("force_jump", 1.0))
+        row = {**r, **metrics(c["t"], c["F"], c["F_target"], contact=contact, jump=jump)}
         if scenario.arm is not None:
             row.update(arm_metrics(c, result.meta))
         for gain in result.meta.get("adapted_gains", []):

@@ -1,7 +1,7 @@
 """Plants, environments and sensors (no compensators here)."""
 
 from .axis import ServoAxis, ServoAxisParams
-from .environment import FreeSpace, Surface, SurfaceParams, series_stiffness
+from .environment import FreeSpace, Surface, SurfaceParams, force_jump, series_stiffness
 from .faults import FaultInjector, FaultParams
 from .proximity import (
     MM_PER_IN,
@@ -35,5 +35,6 @@ __all__ = [
     "VirtualSurface",
     "VirtualSurfaceParams",
     "WorldModelProbe",
+    "force_jump",
     "series_stiffness",
 ]

@@ -22,6 +22,7 @@ __all__ = [
     "SurfaceParams",
     "contact_coefficients",
     "contact_force",
+    "force_jump",
     "series_stiffness",
     "strips_at",
     "strips_blended",
@@ -105,6 +106,32 @@ class SurfaceParams:
                 raise ValueError(
                     f"SurfaceParams.strips[{i}] must be (s_min < s_max, k_en > 0), got {strip!r}"
                 )
+
+
+def force_jump(p: SurfaceParams) -> Any:
+    """The factor by which the surface's own changes may multiply the contact force at once,
+    before any controller can answer (1 where none does): a change of stiffness in time
+    that does not keep the force (``keep_force`` false: the largest rise from one
+    stiffness to the next, ``changes`` then the jump), or strips side by side with sharp
+    edges (``strip_width = 0``; the stiffest over the softest: the tool may slide either
+    way; an edge of some width is crossed in a time the loop answers in). A tool that slides onto a
+    material 100 times stiffer at the same depth meets 100 times the force within a
+    sample; the stability verdict allows that much (:mod:`compliant.sim.metrics`).
+    Elementwise for a batch's arrays of parameters."""
+    k_en = np.asarray(p.k_en, dtype=float)
+    stiffnesses = [k_en] + [np.asarray(k, dtype=float) for _, k in sorted(p.changes)]
+    rise = np.ones_like(k_en)
+    for before, after in itertools.pairwise(stiffnesses):
+        rise = np.maximum(rise, after / before)
+    ratio = np.asarray(p.jump_ratio, dtype=float)
+    rise = np.maximum(rise, np.where(np.isfinite(p.jump_time), ratio, 1.0))
+    factor = np.where(np.asarray(p.keep_force), 1.0, rise)
+    if p.strips and p.strip_width == 0:
+        materials = [k for _, _, k in p.strips]
+        factor = np.maximum(
+            factor, np.maximum(k_en, max(materials)) / np.minimum(k_en, min(materials))
+        )
+    return factor.item() if factor.ndim == 0 else factor
 
 
 def contact_coefficients(x: Any, v: Any, k_e: Any, x_e: Any, c_e: Any) -> tuple[Any, Any]:

@@ -43,7 +43,7 @@ import numpy as np
 from ..control.adaptive_compliance import TargetModel
 from ..control.stage import ControlStage
 from ..control.supervisor import LOOP_STATE, SupervisorState
-from ..models import ForceSensor, ServoAxis, Surface
+from ..models import ForceSensor, ServoAxis, Surface, force_jump
 from ..models.faults import FaultPlan
 from .metrics import Streaming
 from .schedule import Schedule
@@ -386,7 +386,8 @@ def _run(loops: Loops, record: tuple[str, ...]) -> dict[str, Any]:
     axis.surface.reset()
     sensor.reset()
     x_e = np.broadcast_to(np.asarray(axis.surface.params.x_e, dtype=float), (n,))
-    streaming = Streaming(samples, stage.dt, _final_target(loops, x_e))
+    jump = np.broadcast_to(force_jump(axis.surface.params), (n,))
+    streaming = Streaming(samples, stage.dt, _final_target(loops, x_e), jump=jump)
     noisy = sensor._noisy
     block = samples - 1 if not noisy else max(1, min(samples - 1, NOISE // max(n, 1)))
     parameters = _Parameters(loops)

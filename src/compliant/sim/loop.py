@@ -17,7 +17,7 @@ import numpy as np
 from .._numeric import NonFiniteError
 from ..control.base import Compensator
 from ..control.stage import ControlStage, as_stage
-from ..models import ForceSensor, ServoAxis
+from ..models import ForceSensor, ServoAxis, force_jump
 from .result import Result
 
 __all__ = [
@@ -136,6 +136,7 @@ def simulate(
     t = np.arange(n) * dt
     surface = axis.surface
     x_e = surface.params.x_e
+    jump = float(force_jump(surface.params))
     k_e = np.broadcast_to(surface.stiffness(t, s), (n,)).tolist()
     x_r_list = np.asarray(x_r, dtype=float).tolist()
     F_r_list = np.asarray(F_r, dtype=float).tolist() if F_r is not None else [0.0] * n
@@ -181,11 +182,11 @@ def simulate(
         if i < 2:  # nothing to show
             raise SimulationDivergedError(message) from None
         partial = _recorded(i, t, rows, logged, stage, x_r, F_r, F_target, k_e, s_list)
-        partial.meta.update(meta or {}, diverged=message, rk4_periods=axis.events)
+        partial.meta.update(meta or {}, diverged=message, rk4_periods=axis.events, force_jump=jump)
         _probed(partial, probe, extras)
         raise SimulationDivergedError(message, partial) from None
     result = _recorded(n, t, rows, logged, stage, x_r, F_r, F_target, k_e, s_list)
-    result.meta.update(rk4_periods=axis.events, **(meta or {}))
+    result.meta.update(rk4_periods=axis.events, force_jump=jump, **(meta or {}))
     _probed(result, probe, extras)
     return result
 

@@ -21,7 +21,10 @@ __all__ = [
 ]
 
 STABILITY_CRITERION = (
-    "unstable if a signal is non-finite, if |F| exceeds 10 times the largest target, if the "
+    "unstable if a signal is non-finite, if |F| exceeds 10 times the largest target (times "
+    "the factor by which the surface's own changes that do not keep the force multiply it "
+    "at once: a tool sliding onto a 100 times stiffer material meets 100 times the force "
+    "before any controller can answer), if the "
     "force is 0 (contact lost) at any sample of the last 20% of the run while the target is "
     "positive, or if the peak-to-peak of F - F_target over the last 20% is above 5% of the "
     "final target and more than 0.95 times that over the 20% before it, and the error "
@@ -46,13 +49,17 @@ SANITY_CRITERION = (
 )
 
 
-def judge(F: np.ndarray, F_target: np.ndarray, *, contact: bool = True) -> bool | None:
+def judge(
+    F: np.ndarray, F_target: np.ndarray, *, contact: bool = True, jump: float = 1.0
+) -> bool | None:
     """``STABILITY_CRITERION``: True, False, or None where the error neither settles nor
     oscillates in the judged window (a transient still under way, or a slow drift: the
-    run is too short to tell). A campaign counts only True as stable."""
+    run is too short to tell). A campaign counts only True as stable. ``jump``: the
+    surface's :func:`compliant.models.force_jump`."""
     n = len(F)
     target = float(F_target[-1])
-    if not np.all(np.isfinite(F)) or np.max(np.abs(F)) > 10 * max(np.max(np.abs(F_target)), 1e-12):
+    bound = 10 * jump * max(np.max(np.abs(F_target)), 1e-12)
+    if not np.all(np.isfinite(F)) or np.max(np.abs(F)) > bound:
         return False
     tail, before = slice(int(0.8 * n), n), slice(int(0.6 * n), int(0.8 * n))
     if contact and target > 0 and bool(np.any(F[tail] <= 0.0)):
@@ -87,12 +94,18 @@ def chatter(x_f: np.ndarray, dt: float, accel_max: float) -> float:
 
 
 def metrics(
-    t: np.ndarray, F: np.ndarray, F_target: np.ndarray, *, contact: bool = True
+    t: np.ndarray,
+    F: np.ndarray,
+    F_target: np.ndarray,
+    *,
+    contact: bool = True,
+    jump: float = 1.0,
 ) -> dict[str, Any]:
     """The metrics of one run (``STABILITY_CRITERION`` states the stability test).
 
     ``contact=False`` for a force that may rightly vanish (collision avoidance: no
-    object near): then a zero force at the end is no loss of contact.
+    object near): then a zero force at the end is no loss of contact. ``jump``: the
+    surface's :func:`compliant.models.force_jump`.
 
     Rise time: 10% to 90% of the final target; settling: the last time ``F`` leaves the
     2% band of the final target (``inf`` if it is outside at the end); overshoot: the
@@ -104,7 +117,7 @@ def metrics(
     out: dict[str, Any] = {}
     finite = bool(np.all(np.isfinite(F)))
     error = F - F_target
-    out["stable"] = judge(F, F_target, contact=contact) is True
+    out["stable"] = judge(F, F_target, contact=contact, jump=jump) is True
     if not finite:
         return {
             **out,
@@ -148,7 +161,8 @@ def verdict(columns: dict[str, np.ndarray], meta: dict[str, Any]) -> dict[str, A
     t, F, x, x_c = columns["t"], columns["F"], columns["x"], columns["x_c"]
     target = columns["F_target"]
     contact = meta.get("proximity") != "avoid"
-    stable = judge(F, target, contact=contact) if len(t) else False
+    jump = float(meta.get("force_jump", 1.0))
+    stable = judge(F, target, contact=contact, jump=jump) if len(t) else False
     judged = target[int(0.6 * len(t)) :]
     if stable is False and np.ptp(judged) > 0.05 * max(abs(float(target[-1])), 1e-12):
         stable = None  # the target still moves where the criterion looks: no verdict
@@ -216,9 +230,18 @@ class Streaming:
     ``tests/compiled_test.py`` checks :meth:`finish` against :func:`metrics`.
     """
 
-    def __init__(self, samples: int, dt: float, target_final: Any, *, contact: bool = True):
+    def __init__(
+        self,
+        samples: int,
+        dt: float,
+        target_final: Any,
+        *,
+        contact: bool = True,
+        jump: Any = 1.0,
+    ):
         self.samples, self.dt, self.contact = samples, dt, contact
         self.target_final = np.asarray(target_final, dtype=float)
+        self.jump = np.asarray(jump, dtype=float)  # each run's force_jump
         self.before = int(0.6 * samples)  # the windows of judge()
         self.tail = int(0.8 * samples)
         self.steady = int(0.9 * samples)  # the steady error's window
@@ -296,7 +319,7 @@ class Streaming:
         a = {k: np.asarray(v) for k, v in acc.items()}
         T, n, dt = a["target_final"], self.samples, self.dt
         finite = a["finite"]
-        blown = a["peak_abs_F"] > 10 * np.maximum(a["peak_abs_target"], 1e-12)
+        blown = a["peak_abs_F"] > 10 * self.jump * np.maximum(a["peak_abs_target"], 1e-12)
         lost = self.contact & (T > 0) & a["lost"]
         late = a["tail_max"] - a["tail_min"]
         moving = (late > 0.05 * np.abs(T)) & (late > 0.95 * (a["before_max"] - a["before_min"]))
