@@ -304,8 +304,10 @@ def test_a_jump_that_does_not_keep_the_force_is_judged_alike_by_both():
     """The uniform law on 100 lb/in turning 100 times stiffer at the same depth: the
     streaming metrics allow the surface's own jump (force_jump) as metrics() does, so the
     run the scalar loop calls stable the engine does too (999.9 lb at the jump, beyond 10
-    times the setpoint)."""
+    times the setpoint). The estimator's covariance reset at the jump takes it back to
+    k_max^2, from which the data shrink it again by ten orders: the engines' last digits
+    differ by up to 1.02e-7 lb after it (1e-10 of the 999.9 lb peak)."""
     values = {"duration": 6.0, "environment.changes": [], "environment.jump_time": 2.0}
     values |= {"environment.jump_ratio": 100.0, "environment.keep_force": False}
-    out = assert_same_runs([with_values(load("uniform"), values)], TOLERANCE["uniform"])
+    out = assert_same_runs([with_values(load("uniform"), values)], 1e-6)
     assert bool(out["stable"][0]) and out["peak_force"][0] > 100.0

@@ -294,3 +294,22 @@ def test_the_paper_pi_beyond_its_stiffness_limit_is_unstable_after_such_a_jump()
     r = run(load("paper-6.1", [*sets, "environment.keep_force=false"]))
     assert r.meta["force_jump"] == 100.0
     assert r.summary()["verdict"]["stable"] is False
+
+
+@pytest.mark.parametrize("dt", [0.002, 0.005])
+def test_after_a_reset_the_damping_is_the_priors_and_the_stiffness_not_below_the_surfaces(dt):
+    """100 lb/in turning 10 times stiffer at the same depth at 2 and 5 ms. At rest the
+    damping's estimate drifts (204 lb s/in on this undamped surface after 10 s, its prior
+    1); the covariance reset kept it as a near-certain guess, so that the stiffness took
+    the blame for the force's fall as the tool backed off: -1.4e4 lb/in, (U2) scheduling
+    k_s = 18 on the 1000 lb/in surface (a ratio of 56, beyond what 2 ms tolerate), x_f to
+    -2.8 in, contact lost for 1 s, unstable (5 ms: k_s 34, contact lost 2.6 s). The reset
+    starts the damping from its prior too: k_s stays at the new surface's stiffness or
+    above, contact is kept."""
+    sets = ["environment.k_en=100", "environment.jump_ratio=10.0", "environment.jump_time=10.0"]
+    r = run(load("uniform", [*ISSUE_26, *sets, "environment.keep_force=false", f"dt={dt}"]))
+    verdict = r.summary()["verdict"]
+    assert verdict["stable"] and verdict["reached"], verdict["problems"]
+    after = r.t > 10.0
+    assert np.min(r["k_s"][after]) > 0.9 * 1000.0
+    assert np.all(r["F"][after] > 0.0)

@@ -46,10 +46,13 @@ Control*, 1984, §3.4), where ``reset_ratio`` is finite: a force in contact that
 model's prediction by more than ``reset_ratio`` times the prediction (or ``F_min``), once
 ``excitation_samples`` updates stand behind the model, is a surface the data so far do not
 describe (a tool that slid onto another material at the same depth: the force x100 within
-a sample). The covariance goes back to the prior's, the estimate is kept as a first guess
-and ``resets`` counts it: the new surface is learnt from the next few samples instead of
-being averaged with the old ones for the forgetting's memory (a rise of 100x: within 2% in
-3 samples against 911, ``tests/estimation_test.py``). A force that falls, or changes in
+a sample). The covariance goes back to the prior's, the stiffness and the offset are kept as
+a first guess, the damping goes back to its prior's ``c_e0`` (kept, a damping that drifted
+at rest was pinned by its prior's small variance and the stiffness took the blame for the
+force's fall: -1.4e4 lb/in on a 1000 lb/in surface), and ``resets`` counts it: the new
+surface is learnt from the next few samples instead of being averaged with the old ones
+for the forgetting's memory (a rise of 100x: within 2% in 3 samples against 911,
+``tests/estimation_test.py``). A force that falls, or changes in
 step with the motion (a force-continuous change), is left to the forgetting.
 
 ``k_e_sigma`` is the standard error of
@@ -225,7 +228,8 @@ def _reset_on_contradiction(
     """Covariance resetting: a force in contact that differs from the model's prediction by
     more than ``reset_ratio`` times the prediction (or ``F_min``) is a surface the data so far
     do not describe (a tool that slid onto another material): the covariance goes back to the
-    prior's, the estimate is kept as a first guess, what was learnt is forgotten."""
+    prior's, the stiffness and offset are kept as a first guess, the damping is the prior's,
+    what was learnt is forgotten."""
     predicted = s.k * X + s.c * v + s.o
     scale = select(abs(predicted) > p.F_min, abs(predicted), p.F_min)
     known = s.updates >= p.excitation_samples
@@ -233,6 +237,7 @@ def _reset_on_contradiction(
     if reset is False or reset is np.False_:  # one loop, nothing to reset: the usual sample
         return
     blank: dict[str, Any] = {
+        "c": s.c if not p.damping else p.c_e0,
         "P_kk": p.P0,
         "P_kc": 0.0,
         "P_ko": 0.0,
