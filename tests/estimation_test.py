@@ -197,3 +197,34 @@ def test_no_reset_on_a_force_continuous_step():
     est = EnvironmentEstimator(EstimatorParams(lam=0.995, k_e0=10.0, reset_ratio=1.0))
     run(est, F, x)
     assert est.state.resets == 0
+
+
+@pytest.mark.parametrize("reset_ratio", [1.0, math.inf])
+def test_noise_off_the_surface_the_model_knows_is_no_contact(reset_ratio):
+    """A tool lifted off a 1e4 lb/in surface the estimate knows (0.003 in off it), the
+    sensor reading 0.05 lb of noise: one sample in 40 is above the contact threshold F_min
+    = 0.1 lb. Taken as contact, those samples dragged the stiffness to 400 lb/in within a
+    few (a known model predicting -30 lb, an apparent contradiction that reset it, then
+    data that say F = 0 everywhere). Where the model puts the tool off the surface, a force
+    counts as contact from twice F_min: the estimate keeps what it knew, no reset. A real
+    contact closer than the model says (0.5 lb) is still one, and resets it; a force that
+    rises with the tool coming back, below F_min, is a contact but no contradiction (judged
+    against none where the model predicts less: against its -30 lb, any force was one)."""
+    rng = np.random.default_rng(3)
+    t = np.arange(2000) * DT
+    x, v, F = press(1e4, t, depth=0.001, amplitude=5e-4)
+    est = EnvironmentEstimator(EstimatorParams(lam=0.995, k_e0=1e3, reset_ratio=reset_ratio))
+    run(est, F + rng.normal(0, 0.05, t.size), x, v)
+    known = est.state.k_e_hat
+    assert abs(known / 1e4 - 1.0) < 0.01
+    off = -0.003 + 1e-4 * np.sin(2 * np.pi * 5 * t)  # off the surface, moving
+    noise = rng.normal(0, 0.05, t.size)
+    assert np.sum(noise > 0.1) > 20  # beyond F_min: what a single-sample test takes for contact
+    run(est, noise, off, np.gradient(off, DT))
+    assert est.state.k_e_hat == known and est.state.resets == 0
+    for i in range(30):  # coming back: a force that rises with the position, below F_min
+        est.update(0.002 * i, off[-1] + 1e-5 * i, 0.01)
+    assert est.state.resets == 0  # a contact, but no contradiction: less than F_min
+    if reset_ratio < math.inf:  # the surface 0.0035 in closer: 0.5 lb where -30 was predicted
+        est.update(0.5, off[-1], 0.0)
+        assert est.state.resets == 1

@@ -171,7 +171,8 @@ def test_an_estimate_no_surface_has_schedules_the_safe_end_not_the_aggressive_on
     the estimator resets its covariance on a force its model cannot explain (990 lb against
     10 predicted): within 20% of the new 1e5 lb/in from 10 ms after the jump (without the
     reset, off by 7 times and below 0), the command within 0.1 in (0.68 without), contact
-    back within 2.5 s. An upper bound below 0 schedules k_max; a negative estimate whose
+    back within 1 s (the servo's own ringing on 1e5 lb/in lifts the tool off: 0.68 s; the
+    PI alone, 3.1 s). An upper bound below 0 schedules k_max; a negative estimate whose
     upper bound is positive (a soft surface's, wandering by its noise) is a soft surface:
     k_min at most."""
     from compliant.scenarios import load, run
@@ -184,7 +185,7 @@ def test_an_estimate_no_surface_has_schedules_the_safe_end_not_the_aggressive_on
     assert np.max(np.abs(r["k_e_hat"][after] / 1e5 - 1.0)) < 0.2
     assert np.max(np.abs(r["x_f"])) < 0.1
     lost = (r["F"] <= 0) & (r["t"] > 10.0)
-    assert lost.sum() * 0.001 < 2.5 and abs(r["F"][-1] - 10.0) < 0.1
+    assert lost.sum() * 0.001 < 1.0 and abs(r["F"][-1] - 10.0) < 0.1
     plain = run(load("uniform", [*sets, "controller.reset_ratio=1e9"]))
     assert np.min(plain["k_e_hat"]) < 0 and np.max(np.abs(plain["x_f"])) > 0.5
     for told, held in ((law(), 1e5), (law(a=A), 1e5 / ratio_bound(law(a=A)))):
@@ -269,21 +270,46 @@ def test_the_sampled_loop_tolerates_the_stiffness_ratio_docs_uniformity_states(d
     assert 0.99 * stated <= ratio_bound(told) <= 1.13 * stated  # what (U2h) holds above
 
 
-def test_sliding_onto_a_material_100_times_stiffer_is_stable_and_reached():
+@pytest.mark.parametrize("dt", [0.001, 0.002, 0.005, 0.01])
+def test_sliding_onto_a_material_100_times_stiffer_is_stable_and_reached(dt):
     """Issue 26, case 5: 100 lb/in turning 100 times stiffer at 10 s at the same depth (not
     force-continuous): the force is x100 within a sample (999.9 lb against 10), which no
     controller can answer before it happens; the verdict allows the surface's own jump
-    (``force_jump``, 100 here) and judges the loop on what it does after: back on its
-    setpoint, stable and reached. Measured here, not required by the verdict: contact lost
-    for 0.27 s, back within 5% 2.5 s after the jump."""
+    (``force_jump``, 100 here) and judges the loop on what it does after. The recovery (U4)
+    takes the command along a 0.2 s path to where the new surface gives 10 lb: contact
+    never lost, back within 5% in 1.73, 1.81, 2.02 and 1.37 s at 1, 2, 5 and 10 ms (issue
+    26 asks 2 s). Without the path, the PI alone lost contact for 0.17 s, back in 2.54 s."""
     sets = ["environment.k_en=100", "environment.jump_ratio=100.0", "environment.jump_time=10.0"]
-    r = run(load("uniform", [*ISSUE_26, *sets, "environment.keep_force=false"]))
+    sets += ["environment.keep_force=false", f"dt={dt}"]
+    r = run(load("uniform", [*ISSUE_26, *sets]))
     verdict = r.summary()["verdict"]
     assert verdict["stable"] and verdict["reached"], verdict["problems"]
     assert r.meta["force_jump"] == 100.0
     assert np.max(r["F"]) > 10 * 10.0  # beyond the bound of a surface that keeps its force
-    after = r.t > 13.0
-    assert np.all(np.abs(r["F"][after] - 10.0) < 0.5)
+    assert np.all(r["F"][r.t > 10.0] > 0.0)
+    assert np.all(np.abs(r["F"][r.t > 12.05] - 10.0) < 0.5)
+    steps = np.abs(np.diff(r["x_f"][r.t > 10.0 + 2 * dt]))
+    assert np.max(steps) < 5e-3  # on the path and back on the PI, bumplessly (in)
+    if dt == 0.001:
+        plain = run(load("uniform", [*ISSUE_26, *sets, "controller.recovery=0.0"]))
+        after = plain.t > 10.0
+        assert np.sum(plain["F"][after] <= 0.0) * dt > 0.1
+        assert np.max(np.abs(plain["F"][plain.t > 12.4] - 10.0)) > 0.5
+
+
+def test_a_jump_while_the_force_still_rises_is_left_to_the_pi():
+    """(U4) assumes the loop at rest on its setpoint when the surface jumps (the command
+    before it then gives the force before it). At 10 ms on 1 lb/in the force is still
+    rising at 10 s (0.19 lb of 10, the tool moving in); x100 makes it 19 lb, and a path
+    set from that sample ended 3.4 s later on the wrong force. The PI answers such a jump,
+    as before: within 5% in 1.4 s."""
+    sets = ["environment.k_en=1", "environment.jump_ratio=100.0", "environment.jump_time=10.0"]
+    r = run(load("uniform", [*ISSUE_26, *sets, "environment.keep_force=false", "dt=0.01"]))
+    verdict = r.summary()["verdict"]
+    assert verdict["stable"] and verdict["reached"], verdict["problems"]
+    i = np.searchsorted(r.t, 10.0)
+    assert r["F"][i - 1] < 1.0 < 10.0 < r["F"][i + 1]  # rising when it jumped
+    assert np.all(np.abs(r["F"][r.t > 11.5] - 10.0) < 0.5)
 
 
 def test_the_paper_pi_beyond_its_stiffness_limit_is_unstable_after_such_a_jump():

@@ -31,10 +31,15 @@ stated standard error 0.80); with 2e-5 in of encoder noise, 0.06 lb/in off.
 in contact (``F > F_min``, or a positive force that has moved with the position, both
 up or both down, for ``excitation_samples`` samples in a row: a contact whose force is
 still below a threshold set for the sensor's noise, which noise moves that way only by
-a chance of ``2^-excitation_samples``), with the position's spread over the last
-``excitation_samples`` samples (an exponentially weighted standard deviation) above
-``x_min`` (the encoder's resolution, or its noise), and with the position moved since
-the previous sample (at rest, a force that drifts says nothing of the stiffness);
+a chance of ``2^-excitation_samples``; where a model that ``excitation_samples`` updates
+stand behind puts the tool off the surface, its prediction at most 0, from ``2 F_min``:
+with ``F_min`` at twice the noise's standard deviation, one noise sample in 40 passed it
+off a 1e4 lb/in surface, reset the estimate against the model's -30 lb and drew the
+stiffness to 0 within a few samples; at four, one in 30,000), with the position's
+spread over the last ``excitation_samples`` samples (an exponentially weighted standard
+deviation) above ``x_min`` (the encoder's resolution, or its noise), and with the
+position moved since the previous sample (at rest, a force that drifts says nothing of
+the stiffness);
 otherwise the estimate freezes,
 ``informed`` says so, and nothing is forgotten. While it learns, forgetting is skipped
 at any sample where it would lift the trace of ``P`` above ``P_GROWTH`` times ``P0``
@@ -205,9 +210,13 @@ def estimate(p: EstimatorParams, s: Any, F: Any, x: Any, v: Any) -> Any:
     together = ((F - s.F_last) * (x - s.x_last) > 0.0) & (F > 0.0)  # nan at first: False
     s.rises = select(together, s.rises + 1, 0)
     s.x_last, s.F_last = x, F
-    contact = (p.F_min < F) | (s.rises >= p.excitation_samples)
+    predicted = s.k * (x - p.x_0) + s.c * v + s.o
+    known = s.updates >= p.excitation_samples
+    apart = known & (predicted <= 0.0)  # the model puts the tool off the surface
+    F_contact = select(apart, 2.0 * p.F_min, p.F_min)
+    contact = (F_contact < F) | (s.rises >= p.excitation_samples)
     if not (isinstance(p.reset_ratio, float) and p.reset_ratio == math.inf):  # (arrays: per loop)
-        _reset_on_contradiction(p, s, F, x - p.x_0, v, contact)
+        _reset_on_contradiction(p, s, F, predicted, contact & known)
     informed = contact & (s.x_var > p.x_min * p.x_min) & moved
     if isinstance(informed, bool | np.bool_):
         s.informed = bool(informed)
@@ -223,17 +232,17 @@ def estimate(p: EstimatorParams, s: Any, F: Any, x: Any, v: Any) -> Any:
 
 
 def _reset_on_contradiction(
-    p: EstimatorParams, s: Any, F: Any, X: Any, v: Any, contact: Any
+    p: EstimatorParams, s: Any, F: Any, predicted: Any, contact: Any
 ) -> None:
-    """Covariance resetting: a force in contact that differs from the model's prediction by
-    more than ``reset_ratio`` times the prediction (or ``F_min``) is a surface the data so far
-    do not describe (a tool that slid onto another material): the covariance goes back to the
+    """Covariance resetting: a force in contact that differs from the model's ``predicted``
+    (none where it puts the tool off the surface) by more than ``reset_ratio`` times the
+    prediction (or ``F_min``, where it predicts less) is a surface the data so far do not
+    describe (a tool that slid onto another material): the covariance goes back to the
     prior's, the stiffness and offset are kept as a first guess, the damping is the prior's,
     what was learnt is forgotten."""
-    predicted = s.k * X + s.c * v + s.o
-    scale = select(abs(predicted) > p.F_min, abs(predicted), p.F_min)
-    known = s.updates >= p.excitation_samples
-    reset = contact & known & (abs(F - predicted) > p.reset_ratio * scale)
+    predicted = select(predicted > 0.0, predicted, 0.0)  # a contact pushes, never pulls
+    scale = select(predicted > p.F_min, predicted, p.F_min)
+    reset = contact & (abs(F - predicted) > p.reset_ratio * scale)
     if reset is False or reset is np.False_:  # one loop, nothing to reset: the usual sample
         return
     blank: dict[str, Any] = {

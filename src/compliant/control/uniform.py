@@ -35,6 +35,24 @@ has data (``k_e_sigma`` is the prior's, ``k_max``), and wherever it is uncertain
 estimate cannot explain (more than twice the predicted, a tool that slid onto a stiffer
 material) resets the estimate's covariance: the start again, at that sample.
 
+**Recovery.** Such a jump, with the loop at rest on its setpoint (within 10%), leaves the
+force ``F_jump`` where ``F_before`` was, at the same command ``x_f0``: the new surface gives
+``F_r`` once the tool has backed off ``(F_jump - F_r) / k_e`` and the servo's deflection
+is ``F_r / K_m`` again. The command goes there along a first-order path of time constant
+``T = recovery``::
+
+    x_f <- x_f + (1 - exp(-dt/T)) (x_f0 + (F_r - F_jump)/k + (F_r - F_before)/K_m - x_f)   (U4)
+
+with ``k = k_s`` (the stiffest surface the data allow: never past the surface) until the
+estimate is confident (``k_e_sigma < k_e_hat / 10``), then ``k_e_hat`` as it was at that
+sample; for ``5 T`` from then (or from the jump, if it never is) the PI's integral is set
+so that its output is the command, and the PI goes on from it after. The PI alone drove
+its command at the rate of the jump's error and left the servo's 400 lb s^2/in coasting
+off the surface: 100 -> 10,000 lb/in, contact lost 0.17 s, within 5% after 2.54 s; with
+(U4) contact kept, 1.73 s (1.4 to 2.0 s at 1 to 10 ms; ``tests/uniform_test.py``). A jump
+while the force still rises, where the command before it is no equilibrium, is left to
+the PI.
+
 **Damping.** On a damped contact the force answers the command's rate: above the servo's
 bandwidth the proportional part's loop is an integrator, ``kappa b c_e / (k_s s)``, whose
 crossover a sampled loop with ``delay`` samples of measurement delay and the hold
@@ -66,7 +84,7 @@ the period and the measurement delay (the sampled loop is stable for ``r`` up to
 what the law is told, and the excitation the estimate needs (at rest it freezes, and its
 bound drifts up: slower, never less stable).
 
-Units: ``dt`` and ``tau`` s, ``kappa`` and ``sigmas`` 1, ``K_m``, ``k_min``, ``k_max``
+Units: ``dt``, ``tau`` and ``recovery`` s, ``kappa`` and ``sigmas`` 1, ``K_m``, ``k_min``, ``k_max``
 force per length (lb/in or N/m), ``b`` 1/s^2, ``delay`` samples, ``F_min`` force,
 ``x_min`` length; the estimator's
 forgetting's ``memory`` s (``memory / dt`` samples, whatever the period) and its
@@ -82,7 +100,13 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from .._numeric import check_params, finite_output, force_error, require_finite, select
+from .._numeric import (
+    check_params,
+    finite_output,
+    force_error,
+    require_finite,
+    select,
+)
 from .base import Compensator
 from .estimation import EstimatorParams, EstimatorState, estimate, initial_state
 from .linear import Condition, Linearisation, condition_25, make_condition, pid_fraction
@@ -117,7 +141,9 @@ class UniformParams:
     that differs from the model's prediction by more than the prediction itself, a tool
     that slid onto a stiffer material, resets the estimate's covariance, so that ``k_s``
     falls back to ``k_max`` at that sample and the new surface is learnt in a few samples;
-    ``inf``: never).
+    ``inf``: never); ``recovery`` (s): the time constant of the path (U4) that takes the
+    command, after such a reset, to where the new surface gives ``F_r`` (0: no path, the
+    PI answers the jump).
     """
 
     dt: float
@@ -135,12 +161,13 @@ class UniformParams:
     x_min: float = 1e-6
     excitation_samples: int = 20
     reset_ratio: float = 1.0
+    recovery: float = 0.2
 
     def __post_init__(self) -> None:
         check_params(
             self,
             positive=("dt", "K_m", "b", "k_min", "k_max", "tau", "memory", "x_min", "reset_ratio"),
-            nonnegative=("kappa", "sigmas", "F_min"),
+            nonnegative=("kappa", "sigmas", "F_min", "recovery"),
             allow_inf=("reset_ratio",),
         )
         a = self.a
@@ -270,10 +297,17 @@ class UniformState(EstimatorState):
     integral: Any = 0.0
     k_s: Any = 0.0  # the scheduled stiffness (U2)
     x_f: Any = 0.0
+    phase: Any = 0  # (U4): 1 on the path after a reset, 0 the PI
+    F_jump: Any = 0.0  # the force at the reset, and the one before it
+    F_before: Any = 0.0
+    x_from: Any = 0.0  # the command before the reset
+    since: Any = 0.0  # s since the reset, or since the estimate was confident
+    k_to: Any = 0.0  # the confident estimate the path's end is set on (0: not yet)
 
 
 class Uniform(Compensator):
-    """Uniform force control: PI admittance (U1) scheduled on the estimated stiffness (U2).
+    """Uniform force control: PI admittance (U1) scheduled on the estimated stiffness (U2),
+    with the recovery (U4) after a stiffness jump.
 
     Inputs: the setpoint ``F_r``, the measured force ``F``, the tool's measured position
     ``x`` along the axis from the nominal surface (penetration) and its velocity ``v``.
@@ -296,6 +330,10 @@ class Uniform(Compensator):
         # (U2c)'s k_c per unit of damping, s^-1: kappa b (delay + 1/2) dt / (pi/6)
         self._k_per_c = params.kappa * params.b * (params.delay + 0.5) * params.dt / (math.pi / 6)
         self._k_held = _held(params)
+        # (U4)'s path per sample: 1 - exp(-dt / recovery), 0 without a path
+        T = np.where(np.asarray(params.recovery) > 0.0, params.recovery, np.inf)
+        alpha = -np.expm1(-np.asarray(params.dt) / T)
+        self._alpha = float(alpha) if alpha.ndim == 0 else alpha
 
     def _initial_state(self) -> UniformState:
         state = UniformState()
@@ -310,6 +348,7 @@ class Uniform(Compensator):
         require_finite(x, "position x")
         require_finite(v, "velocity v")
         s, p = self.state, self.params
+        F_before, x_f_before, resets = s.F_last, s.x_f, s.resets
         estimate(self._estimator, s, F, x, v)
         upper = s.k_e_hat + p.sigmas * s.k_e_sigma
         k_s = select(upper < p.k_max, upper, p.k_max)
@@ -328,4 +367,31 @@ class Uniform(Compensator):
         s.e, s.rate = e, rate
         s.steps += 1
         s.x_f = p.kappa * e / s.k_s + s.integral
+        holding = abs(F_before - F_r) <= 0.1 * abs(F_r)  # at rest on its setpoint
+        self._recover(F_r, e, F, F_before, x_f_before, (s.resets != resets) & holding)
         return finite_output(s.x_f, self)
+
+    def _recover(
+        self, F_r: Any, e: Any, F: Any, F_before: Any, x_f_before: Any, reset: Any
+    ) -> None:
+        """(U4): after a reset (module docstring), the command along a first-order path to
+        where the new surface gives ``F_r``: on the stiffest surface the estimate allows
+        (``k_s``) until it is confident, then on its estimate, frozen; for ``5 recovery`` s
+        from then (or from the reset, if it never is), the PI's integral set so that its
+        output is the command; after, the PI goes on from it, bumplessly."""
+        s, p = self.state, self.params
+        if (reset is False or reset is np.False_) and isinstance(s.phase, int) and not s.phase:
+            return  # one loop, on the PI: the usual sample
+        reset = reset & (p.recovery > 0.0)
+        sure = (s.phase == 1) & (s.k_to == 0.0) & (s.k_e_sigma < 0.1 * s.k_e_hat)
+        s.k_to = select(reset, 0.0, select(sure, s.k_e_hat, s.k_to))
+        s.since = select(reset | sure, 0.0, s.since + p.dt)
+        s.F_jump = select(reset, F, s.F_jump)
+        s.F_before = select(reset, F_before, s.F_before)
+        s.x_from = select(reset, x_f_before, s.x_from)
+        s.phase = select(reset, 1, select(s.since < 5.0 * p.recovery, s.phase, 0))
+        k_to = select(s.k_to == 0.0, s.k_s, s.k_to)
+        to = s.x_from + (F_r - s.F_jump) / k_to + (F_r - s.F_before) / p.K_m
+        path = x_f_before + self._alpha * (to - x_f_before)
+        s.x_f = select(s.phase == 1, path, s.x_f)
+        s.integral = select(s.phase == 1, s.x_f - p.kappa * e / s.k_s, s.integral)
