@@ -52,6 +52,27 @@ def test_metrics_of_a_first_order_response():
     assert not metrics(t, growing, np.full_like(t, 10.0))["stable"]
 
 
+def test_a_run_settled_short_of_its_setpoint_is_stable_but_not_reached():
+    """The campaign's ``reached``: the force within 5% of the final target over the last
+    10% of the run. A first-order response to 9.4 of 10 lb is stable and settled, not
+    reached; to 9.6, reached; one still below at the end, neither settled nor reached;
+    the compiled engine's streaming metrics say the same of each."""
+    from compliant.sim.metrics import Streaming
+
+    t = np.arange(0, 5.0, 1e-3)
+    target = np.full_like(t, 10.0)
+    runs = {9.4: False, 9.6: True}
+    for final, reached in runs.items():
+        m = metrics(t, final * (1 - np.exp(-t / 0.2)), target)
+        assert m["stable"] and m["reached"] is reached
+    slow = 10.0 * (1 - np.exp(-t / 3.0))
+    assert metrics(t, slow, target)["reached"] is False
+    F = np.stack([f * (1 - np.exp(-t / 0.2)) for f in runs] + [slow], axis=1)
+    stream = Streaming(len(t), 1e-3, np.full(3, 10.0))
+    out = stream.finish(stream.fold(stream.start(), 0, F, target))
+    assert out["reached"].tolist() == [False, True, False]
+
+
 def test_chunks_and_runs(small):
     assert len(small.runs()) == 8
     chunks = chunks_of(small)

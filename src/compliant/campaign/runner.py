@@ -187,7 +187,7 @@ def _varying(campaign: Campaign, runs: pd.DataFrame) -> list[str]:
     return [k for k in campaign.axes if runs[k].nunique(dropna=False) > 1]
 
 
-METRICS = ("stable", "rise_time", "settling_time", "overshoot", "steady_state_error")
+METRICS = ("stable", "reached", "rise_time", "settling_time", "overshoot", "steady_state_error")
 
 
 def run_chunk(campaign: Campaign, runs: pd.DataFrame) -> pd.DataFrame:
@@ -206,7 +206,7 @@ def run_chunk(campaign: Campaign, runs: pd.DataFrame) -> pd.DataFrame:
         columns[f"final_{gain}"] = out["final"][gain]
     frame = runs.reset_index(drop=True)
     for name, values in columns.items():
-        frame[name] = np.asarray(values, dtype=bool if name == "stable" else float)
+        frame[name] = np.asarray(values, dtype=bool if name in ("stable", "reached") else float)
     frame["faults"] = out["faults"]
     return frame
 
@@ -222,7 +222,7 @@ def _run_one_by_one(campaign: Campaign, runs: pd.DataFrame) -> pd.DataFrame:
         try:
             result = run(scenario)
         except SimulationDivergedError:  # non-finite: unstable, nothing to measure
-            rows.append({**r, "stable": False, "faults": 0})
+            rows.append({**r, "stable": False, "reached": False, "faults": 0})
             continue
         c = result.columns
         jump = float(result.meta.get("force_jump", 1.0))

@@ -1,5 +1,5 @@
-"""The summary of a finished campaign: per controller, how many runs were stable and
-where along the first axis the first unstable one lies."""
+"""The summary of a finished campaign: per controller, how many runs were stable, how
+many reached their setpoint, and where along the first axis the first unstable one lies."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ from typing import Any
 
 import pandas as pd
 
-from ..sim.metrics import STABILITY_CRITERION
+from ..sim.metrics import REACHED_CRITERION, STABILITY_CRITERION
 from .spec import Campaign
 
 __all__ = ["summarize"]
@@ -23,6 +23,7 @@ def summarize(campaign: Campaign, results: pd.DataFrame) -> dict[str, Any]:
         first = unstable[axis].iloc[0] if len(unstable) else None
         per_controller[str(controller)] = {
             "stable_runs": int(g["stable"].sum()),
+            "reached_runs": int(g["reached"].sum()) if "reached" in g else None,
             "runs": len(g),
             f"first_unstable_{axis}": None if first is None else _plain(first),
         }
@@ -30,6 +31,7 @@ def summarize(campaign: Campaign, results: pd.DataFrame) -> dict[str, Any]:
         "campaign": campaign.name,
         "runs": len(results),
         "stability_criterion": STABILITY_CRITERION,
+        "reached_criterion": REACHED_CRITERION,
         "controllers": per_controller,
     }
 

@@ -110,7 +110,9 @@ def metrics(
     Rise time: 10% to 90% of the final target; settling: the last time ``F`` leaves the
     2% band of the final target (``inf`` if it is outside at the end); overshoot: the
     largest excess over the final target, in % of it; steady error: mean ``F - F_target``
-    over the last 10%; IAE: the integral of ``|F - F_target|``.
+    over the last 10%; IAE: the integral of ``|F - F_target|``; reached: the force within
+    5% of the final target at every sample of the last 10% (``REACHED_CRITERION``; False
+    for a final target of 0 or less, none to reach).
     """
     n = len(t)
     target = float(F_target[-1])
@@ -118,6 +120,10 @@ def metrics(
     finite = bool(np.all(np.isfinite(F)))
     error = F - F_target
     out["stable"] = judge(F, F_target, contact=contact, jump=jump) is True
+    steady = slice(int(0.9 * n), n)
+    out["reached"] = bool(
+        finite and target > 0 and np.all(np.abs(F[steady] - target) <= 0.05 * target)
+    )
     if not finite:
         return {
             **out,
@@ -143,7 +149,7 @@ def metrics(
     out["overshoot"] = (
         float(max(0.0, (np.max(F) - target) / abs(target) * 100.0)) if target else 0.0
     )
-    out["steady_state_error"] = float(np.mean(error[int(0.9 * n) :]))
+    out["steady_state_error"] = float(np.mean(error[steady]))
     out["peak_force"] = float(np.max(F))
     out["iae"] = float(np.sum(np.abs(error[1:]) + np.abs(error[:-1])) * (t[1] - t[0]) / 2)
     return out
@@ -261,6 +267,7 @@ class Streaming:
             "first90": never,
             "last_out": np.full(n, -1),
             "steady_sum": zero,
+            "steady_dev": zero,
             "iae_sum": zero,
             "abs_error": zero,
             "lost": np.zeros(n, dtype=bool),
@@ -298,6 +305,9 @@ class Streaming:
             "first90": first("first90", 0.9 * T <= F),
             "last_out": xp.where(xp.abs(F - T) > 0.02 * xp.abs(T), i, acc["last_out"]),
             "steady_sum": acc["steady_sum"] + xp.where(i >= self.steady, error, 0.0),
+            "steady_dev": xp.where(
+                i >= self.steady, xp.maximum(acc["steady_dev"], xp.abs(F - T)), acc["steady_dev"]
+            ),
             "iae_sum": acc["iae_sum"] + xp.where(i > 0, abs_error + acc["abs_error"], 0.0),
             "abs_error": abs_error,
             "lost": acc["lost"] | (tail & (F <= 0.0)),
@@ -339,5 +349,6 @@ class Streaming:
                 "iae": a["iae_sum"] * dt / 2,
             }
         out: dict[str, np.ndarray] = {"stable": finite & ~blown & ~lost & ~moving}
+        out["reached"] = finite & (T > 0) & (a["steady_dev"] <= 0.05 * T)
         out.update({name: np.where(finite, v, np.nan) for name, v in values.items()})
         return out
