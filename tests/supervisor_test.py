@@ -231,6 +231,28 @@ def test_contact_loss_approach_speed_and_bounded_re_contact():
     assert np.max(windup.window("F", 3.0, 5.0)) > 2.0 * 10.0  # what the freeze prevents
 
 
+@pytest.mark.parametrize("k_e", [100.0, 1e4])
+def test_the_hand_over_from_an_approach_is_bumpless(k_e):
+    """Out of contact (the force at most ``contact_force``) the supervisor moves ``x_f``
+    toward the surface and the compensator is not stepped; in contact the compensator's
+    command was taken as it stood, so the approach's progress was undone at every sample
+    the sensor's noise put above the threshold. The uniform law starts at its worst-case
+    gains, whose command hardly moves: on 100 lb/in with 1 lb as the threshold it never
+    pressed beyond 1.0 lb in 10 s, x_f a sawtooth below the surface's 0.01 in (steps of
+    0.017 in; on 1e4 lb/in, 0.0023 in). The distance the approaches moved is now added to
+    the compensator's command: 10 lb held, x_f's steps no larger than the law's own
+    without the supervisor."""
+    sets = ["environment.changes=[]", f"environment.k_en={k_e}"]
+    alone = run(load("uniform", sets))
+    r = run(
+        load("uniform", [*sets, "supervisor.contact_force=1.0", "supervisor.approach_speed=0.02"])
+    )
+    verdict = r.summary()["verdict"]
+    assert verdict["stable"] and verdict["reached"], verdict["problems"]
+    assert np.all(np.abs(r.window("F", 8.0, 10.0) - 10.0) < 0.5)
+    assert np.max(np.abs(np.diff(r["x_f"]))) <= np.max(np.abs(np.diff(alone["x_f"])))
+
+
 def windup_run(anti_windup):
     """60 lb for 10 s while x_f may not exceed 0.2 in (about 40 lb), then 10 lb; adaptive PI
     with the gains `compliant identify` designs for 25-400 lb/in (k_p0 0.004, k_i 0.0455)."""

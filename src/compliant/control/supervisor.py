@@ -76,7 +76,10 @@ class SupervisorParams:
 
     Admittance only: ``|F| <= contact_force`` (> 0 to enable) is out of contact: the
     compensator is not stepped (its integrals and adaptation freeze) and ``x_f`` moves
-    toward the surface at ``approach_speed`` (or holds, if that is ``inf``). The first
+    toward the surface at ``approach_speed`` (or holds, if that is ``inf``); the distance
+    so moved is added to the compensator's command from then on (a bumpless hand-over:
+    taken as it stood, the command undid the approach at every sample the sensor's noise
+    put above ``contact_force``). The first
     ``tare_samples`` samples, taken in free space, are averaged into a bias that is
     subtracted from every later one; ``x_f`` holds meanwhile.
 
@@ -151,6 +154,7 @@ class SupervisorState:
     bias: float = 0.0  # tared from the first samples
     blend: float = 0.0  # output offset left by a retune, fading out
     blend_step: float = 0.0
+    approached: Any = 0.0  # how far approaches moved x_f: added to the compensator's command
     kind: Any = 0  # arrays of loops: the latched fault's kind (KINDS), 0 for none
     since: Any = -1  # arrays of loops: the sample it was raised at
     began: Any = False  # arrays of loops: the compensator has been stepped
@@ -171,13 +175,14 @@ class SupervisorState:
             since=np.full(n, -1),
             bias=np.zeros(n),  # type: ignore[arg-type]
             began=np.zeros(n, dtype=bool),
+            approached=np.zeros(n),
         )
 
 
 #: The fields of :meth:`SupervisorState.of_loops` that change from sample to sample.
 LOOP_STATE = (
     *("x_f", "rate", "command", "last_F", "last_counter", "dropped"),
-    *("faulted", "kind", "since", "bias", "began"),
+    *("faulted", "kind", "since", "bias", "began", "approached"),
 )
 
 
@@ -430,6 +435,7 @@ class Supervisor(Wrapper):
         s, p = self.supervision, self.sup
         target, frozen, target_rate = s.x_f, None, 0.0
         command: float | None = None
+        approaching = False
         if not s.faulted:
             F = self._measurement(inputs[self._F_index], counter)
             if F is not None and any(_finite_float(inputs[i]) is None for i in self._others):
@@ -443,6 +449,7 @@ class Supervisor(Wrapper):
                     if math.isfinite(p.approach_speed):  # out of contact: a defined approach
                         target = s.x_f + p.approach_speed * self.dt
                         target_rate = p.approach_speed
+                        approaching = True
                 else:
                     frozen = self.inner.snapshot(self._held)
                     args = list(inputs)
@@ -452,16 +459,19 @@ class Supervisor(Wrapper):
                         self.inner.restore(frozen)
                         frozen = None
                     else:
-                        target = command
+                        target = command + s.approached  # bumpless after an approach
                         if s.command == s.command:  # stepped last sample too: its rate
                             target_rate = (command - s.command) / self.dt
         s.command = math.nan if command is None else command
         if s.faulted and p.stop == "retract":
             target_rate = self._retract * p.retract_speed
             target = s.x_f + target_rate * self.dt
+        x_f = s.x_f
         s.x_f, s.rate = limit_command(
             target, s.x_f, s.rate, self.dt, p.x_f_max, p.rate_max, p.accel_max, target_rate
         )
+        if approaching:
+            s.approached += s.x_f - x_f
         outward = (
             frozen is not None
             and bool(p.gain_bounds)
@@ -561,7 +571,7 @@ class Supervisor(Wrapper):
         s.kind = xp.where(now, kind, s.kind)
         s.since = xp.where(now, s.steps, s.since)
         s.faulted = s.faulted | now
-        target = xp.where(kept, command, s.x_f)
+        target = xp.where(kept, command + s.approached, s.x_f)  # bumpless after an approach
         followed = kept & ~xp.isnan(s.command)  # stepped last sample too: the law's rate
         target_rate = xp.where(followed, (command - s.command) / self.dt, 0.0)
         s.command = xp.where(kept, command, xp.nan)
@@ -572,9 +582,13 @@ class Supervisor(Wrapper):
             retract = self._retract * p.retract_speed
             target = xp.where(s.faulted, s.x_f + retract * self.dt, target)
             target_rate = xp.where(s.faulted, retract, target_rate)
+        x_f = s.x_f
         s.x_f, s.rate = limit_command(
             target, s.x_f, s.rate, self.dt, p.x_f_max, p.rate_max, p.accel_max, target_rate
         )
+        if approach and math.isfinite(p.approach_speed):
+            approaching = away & ~s.faulted
+            s.approached = xp.where(approaching, s.approached + (s.x_f - x_f), s.approached)
         outward = xp.zeros_like(kept)  # projection on the gains' bounds: hold whole
         for name, lo, hi in p.gain_bounds:
             value, old = after[name], before[name]
