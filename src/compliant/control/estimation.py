@@ -46,19 +46,21 @@ at any sample where it would lift the trace of ``P`` above ``P_GROWTH`` times ``
 (bounded-covariance forgetting: a direction the data do not excite keeps what it knew
 instead of winding up).
 
-**Covariance resetting** (Goodwin and Sin, *Adaptive Filtering, Prediction and
-Control*, 1984, §3.4), where ``reset_ratio`` is finite: a force in contact that differs from the
+**Covariance resetting** (Goodwin and Sin, *Adaptive Filtering, Prediction and Control*,
+1984, §3.4), where ``reset_ratio`` is finite: a force in contact that differs from the
 model's prediction by more than ``reset_ratio`` times the prediction (or ``F_min``), once
 ``excitation_samples`` updates stand behind the model, is a surface the data so far do not
 describe (a tool that slid onto another material at the same depth: the force x100 within
-a sample). The covariance goes back to the prior's, the stiffness and the offset are kept as
-a first guess, the damping goes back to its prior's ``c_e0`` (kept, a damping that drifted
-at rest was pinned by its prior's small variance and the stiffness took the blame for the
-force's fall: -1.4e4 lb/in on a 1000 lb/in surface), and ``resets`` counts it: the new
-surface is learnt from the next few samples instead of being averaged with the old ones
-for the forgetting's memory (a rise of 100x: within 2% in 3 samples against 911,
-``tests/estimation_test.py``). A force that falls, or changes in
-step with the motion (a force-continuous change), is left to the forgetting.
+a sample). The covariance goes back to the prior's, the damping's to ``P0`` (as uncertain
+as the stiffness), the stiffness and the offset are kept as a first guess, the damping
+goes back to its prior's ``c_e0``, and ``resets`` counts it. (A damping kept that had
+drifted at rest, under its prior's small variance, was pinned, and the stiffness took the
+blame for the force's fall: -1.4e4 lb/in on a 1000 lb/in surface; a damping pinned at 0
+behind a filtered sensor, whose lag looks like a negative damping, drew it to 1.5 lb/in on
+the same surface.) The new surface is learnt from the next few samples instead of being
+averaged with the old ones for the forgetting's memory (a rise of 100x: within 2% in 3
+samples against 911, ``tests/estimation_test.py``). A force that falls, or changes in step
+with the motion (a force-continuous change), is left to the forgetting.
 
 ``k_e_sigma`` is the standard error of
 ``k_e_hat``: ``sqrt(P0)``, the prior's, until the data outnumber the parameters, then
@@ -238,8 +240,8 @@ def _reset_on_contradiction(
     (none where it puts the tool off the surface) by more than ``reset_ratio`` times the
     prediction (or ``F_min``, where it predicts less) is a surface the data so far do not
     describe (a tool that slid onto another material): the covariance goes back to the
-    prior's, the stiffness and offset are kept as a first guess, the damping is the prior's,
-    what was learnt is forgotten."""
+    prior's (the damping's to ``P0``), the stiffness and offset are kept as a first guess,
+    the damping is the prior's, what was learnt is forgotten."""
     predicted = select(predicted > 0.0, predicted, 0.0)  # a contact pushes, never pulls
     scale = select(predicted > p.F_min, predicted, p.F_min)
     reset = contact & (abs(F - predicted) > p.reset_ratio * scale)
@@ -250,7 +252,7 @@ def _reset_on_contradiction(
         "P_kk": p.P0,
         "P_kc": 0.0,
         "P_ko": 0.0,
-        "P_cc": s.P_cc if not p.damping else (p.P0 if p.P0_c is None else p.P0_c),
+        "P_cc": s.P_cc if not p.damping else p.P0,
         "P_co": 0.0,
         "P_oo": p.P0,
         "updates": 0,

@@ -35,23 +35,26 @@ has data (``k_e_sigma`` is the prior's, ``k_max``), and wherever it is uncertain
 estimate cannot explain (more than twice the predicted, a tool that slid onto a stiffer
 material) resets the estimate's covariance: the start again, at that sample.
 
-**Recovery.** Such a jump, with the loop at rest on its setpoint (within 10%), leaves the
-force ``F_jump`` where ``F_before`` was, at the same command ``x_f0``: the new surface gives
-``F_r`` once the tool has backed off ``(F_jump - F_r) / k_e`` and the servo's deflection
-is ``F_r / K_m`` again. The command goes there along a first-order path of time constant
-``T = recovery``::
+**Recovery.** Such a jump, with the loop at rest on its setpoint (within 10%) and the
+force to more than ``JUMP`` (20) times it, leaves the force ``F_jump`` where ``F_before``
+was, at the same command ``x_f0``: the new surface gives ``F_r`` once the tool has backed
+off ``(F_jump - F_r) / k_e`` and the servo's deflection is ``F_r / K_m`` again. The command
+goes there along a first-order path of time constant ``T = recovery``::
 
     x_f <- x_f + (1 - exp(-dt/T)) (x_f0 + (F_r - F_jump)/k + (F_r - F_before)/K_m - x_f)   (U4)
 
 with ``k = k_s`` (the stiffest surface the data allow: never past the surface) until the
 estimate is confident (``k_e_sigma < k_e_hat / 10``), then ``k_e_hat`` as it was at that
-sample; for ``5 T`` from then (or from the jump, if it never is) the PI's integral is set
-so that its output is the command, and the PI goes on from it after. The PI alone drove
-its command at the rate of the jump's error and left the servo's 400 lb s^2/in coasting
-off the surface: 100 -> 10,000 lb/in, contact lost 0.17 s, within 5% after 2.54 s; with
-(U4) contact kept, 1.73 s (1.4 to 2.0 s at 1 to 10 ms; ``tests/uniform_test.py``). A jump
-while the force still rises, where the command before it is no equilibrium, is left to
-the PI.
+sample, and ``F_jump`` the largest force until then (through a filter the jump takes a
+few samples); the PI's integral is set so that its output is the command, and the PI goes
+on from it once the force is down to the setpoint (a strip crossed during the path: the
+soft surface behind it gets no force from a command set for the hard one) or ``5 T`` after
+the estimate was confident. The PI alone drove its command at the rate of the jump's
+error and left the servo's 400 lb s^2/in coasting off the surface: 100 -> 10,000 lb/in,
+contact lost 0.44 s, within 5% after 2.51 s; with (U4) contact kept, 1.94 s (2.1 s at 2
+to 10 ms; ``tests/uniform_test.py``). Smaller jumps (x2, x10) the PI answers without
+losing contact, and sooner; a jump while the force still rises, where the command before
+it is no equilibrium, is the PI's too.
 
 **Damping.** On a damped contact the force answers the command's rate: above the servo's
 bandwidth the proportional part's loop is an integrator, ``kappa b c_e / (k_s s)``, whose
@@ -267,6 +270,11 @@ def ratio_bound(p: UniformParams) -> float:
     return min(bounds)
 
 
+#: (U4) answers a jump to more than this many times the setpoint; the PI a smaller one
+#: (x2 and x10 jumps: the PI back within 5% 10 to 80% sooner than the path, without
+#: losing contact: an independent review's runs).
+JUMP = 20.0
+
 #: The fields :func:`ratio_bound` depends on (beyond ``delay``, an integer).
 _BOUND_FIELDS = ("dt", "K_m", "b", "a", "k_min", "k_max", "tau", "kappa")
 
@@ -367,29 +375,33 @@ class Uniform(Compensator):
         s.e, s.rate = e, rate
         s.steps += 1
         s.x_f = p.kappa * e / s.k_s + s.integral
-        holding = abs(F_before - F_r) <= 0.1 * abs(F_r)  # at rest on its setpoint
-        self._recover(F_r, e, F, F_before, x_f_before, (s.resets != resets) & holding)
+        self._recover(F_r, e, F, F_before, x_f_before, s.resets != resets)
         return finite_output(s.x_f, self)
 
     def _recover(
         self, F_r: Any, e: Any, F: Any, F_before: Any, x_f_before: Any, reset: Any
     ) -> None:
-        """(U4): after a reset (module docstring), the command along a first-order path to
-        where the new surface gives ``F_r``: on the stiffest surface the estimate allows
-        (``k_s``) until it is confident, then on its estimate, frozen; for ``5 recovery`` s
-        from then (or from the reset, if it never is), the PI's integral set so that its
-        output is the command; after, the PI goes on from it, bumplessly."""
+        """(U4): after a reset (module docstring) from rest on the setpoint (within 10%) to
+        more than ``JUMP`` times it, the command along a first-order path to where the new
+        surface gives ``F_r``: on the stiffest surface the estimate allows (``k_s``) until
+        it is confident, then on its estimate, frozen; the PI's integral set so that its
+        output is the command. The PI goes on from it, bumplessly, once the force is down
+        to the setpoint or ``5 recovery`` s after the estimate was confident (or after the
+        reset, if it never is). ``F_jump`` is the largest force until then (a filtered
+        sensor's jump takes some samples)."""
         s, p = self.state, self.params
         if (reset is False or reset is np.False_) and isinstance(s.phase, int) and not s.phase:
             return  # one loop, on the PI: the usual sample
-        reset = reset & (p.recovery > 0.0)
+        holding = abs(F_before - F_r) <= 0.1 * abs(F_r)  # at rest on its setpoint
+        start = reset & holding & (JUMP * abs(F_r) < F) & (p.recovery > 0.0)
         sure = (s.phase == 1) & (s.k_to == 0.0) & (s.k_e_sigma < 0.1 * s.k_e_hat)
-        s.k_to = select(reset, 0.0, select(sure, s.k_e_hat, s.k_to))
-        s.since = select(reset | sure, 0.0, s.since + p.dt)
-        s.F_jump = select(reset, F, s.F_jump)
-        s.F_before = select(reset, F_before, s.F_before)
-        s.x_from = select(reset, x_f_before, s.x_from)
-        s.phase = select(reset, 1, select(s.since < 5.0 * p.recovery, s.phase, 0))
+        s.F_jump = select(start, F, select((s.k_to == 0.0) & (s.F_jump < F), F, s.F_jump))
+        s.k_to = select(start, 0.0, select(sure, s.k_e_hat, s.k_to))
+        s.since = select(start | sure, 0.0, s.since + p.dt)
+        s.F_before = select(start, F_before, s.F_before)
+        s.x_from = select(start, x_f_before, s.x_from)
+        over = (s.since >= 5.0 * p.recovery) | (e >= 0.0)
+        s.phase = select(start, 1, select(over, 0, s.phase))
         k_to = select(s.k_to == 0.0, s.k_s, s.k_to)
         to = s.x_from + (F_r - s.F_jump) / k_to + (F_r - s.F_before) / p.K_m
         path = x_f_before + self._alpha * (to - x_f_before)
