@@ -306,8 +306,8 @@ class UniformState(EstimatorState):
     k_s: Any = 0.0  # the scheduled stiffness (U2)
     x_f: Any = 0.0
     phase: Any = 0  # (U4): 1 on the path after a reset, 0 the PI
-    F_jump: Any = 0.0  # the force at the reset, and the one before it
-    F_before: Any = 0.0
+    F_jump: Any = 0.0  # the largest force from the reset until the estimate is confident,
+    F_before: Any = 0.0  # and the one before the reset
     x_from: Any = 0.0  # the command before the reset
     since: Any = 0.0  # s since the reset, or since the estimate was confident
     k_to: Any = 0.0  # the confident estimate the path's end is set on (0: not yet)
