@@ -241,7 +241,7 @@ def _reset_on_contradiction(
     prediction (or ``F_min``, where it predicts less) is a surface the data so far do not
     describe (a tool that slid onto another material): the covariance goes back to the
     prior's (the damping's to ``P0``), the stiffness and offset are kept as a first guess,
-    the damping is the prior's, what was learnt is forgotten."""
+    the damping goes back to ``c_e0``, what was learnt is forgotten."""
     predicted = select(predicted > 0.0, predicted, 0.0)  # a contact pushes, never pulls
     scale = select(predicted > p.F_min, predicted, p.F_min)
     reset = contact & (abs(F - predicted) > p.reset_ratio * scale)

@@ -112,7 +112,7 @@ def metrics(
     largest excess over the final target, in % of it; steady error: mean ``F - F_target``
     over the last 10%; IAE: the integral of ``|F - F_target|``; reached: the force within
     5% of the final target at every sample of the last 10% (``REACHED_CRITERION``; False
-    for a final target of 0 or less, none to reach).
+    where the verdict does not judge it: no target to reach, or one still moving).
     """
     n = len(t)
     target = float(F_target[-1])
@@ -121,9 +121,7 @@ def metrics(
     error = F - F_target
     out["stable"] = judge(F, F_target, contact=contact, jump=jump) is True
     steady = slice(int(0.9 * n), n)
-    out["reached"] = bool(
-        finite and target > 0 and np.all(np.abs(F[steady] - target) <= 0.05 * target)
-    )
+    out["reached"] = finite and _reached(F, F_target) is True
     if not finite:
         return {
             **out,
