@@ -275,6 +275,41 @@ def test_a_wipe_completes_across_the_strips_on_a_tilted_plane(tilt, tmp_path):
     assert data.s.iloc[-1] == pytest.approx(0.1)  # m of path, from the contact point
 
 
+@needs_sim
+def test_a_flat_tool_turns_onto_the_surface_on_the_simulated_franka(tmp_path):
+    """franka-wipe-flat: the hand starts pointing down, its flat face 23 degrees off a
+    plane (the 20-degree task frame turned 3 degrees about each tangent axis); with the
+    moments held at zero the tool turns, franky-sim's dynamics turning the hand, until
+    its axis lies along the plane's normal (the turn solved from the geometry here,
+    within 1 degree, when the path starts: it waits for the moments), then wipes the whole
+    path, stable and reached."""
+    from scipy.spatial.transform import Rotation
+
+    from compliant.scenarios import load
+
+    from .face_test import aligned
+
+    sim = Simulator(scenario="franka-wipe-flat")
+    try:
+        done = robot(tmp_path, scenario="franka-wipe-flat")
+    finally:
+        sim.stop()
+    assert done.returncode == 0, done.stdout + done.stderr
+    data, summary = read(tmp_path)
+    assert summary["ending"] == "completed" and summary["faults"] == []
+    assert summary["verdict"]["stable"] is True and summary["verdict"]["reached"] is True
+    assert summary["path_done"] == 1.0 and summary["force_in_band"] >= 0.8
+    assert summary["F_n_peak"] <= 25.0 and summary["d_lat_max"] <= 1e-3
+    scenario = load("franka-wipe-flat")
+    frame = scenario.robot.frame
+    turn = Rotation.from_rotvec(np.radians(frame[:, :2] @ np.array(scenario.surface.misalign)))
+    expected = aligned(frame, np.array([0.0, 0.0, -1.0]), turn.apply(frame[:, 2]))
+    start = (data.s > 0).idxmax()  # the path's first step
+    turned = np.array([data.theta_t1[start], data.theta_t2[start]])
+    assert np.degrees(np.abs(turned - expected)).max() < 1.0
+    assert np.degrees(expected[0]) > 20.0  # it did turn: 23 degrees
+
+
 TOOL = ("--set", "tool.mass=1.0", "--set", "tool.com=[0.05, 0.0, -0.05]")  # 5 cm off axis
 
 

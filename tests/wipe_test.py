@@ -106,6 +106,27 @@ def test_the_wrist_sensor_reads_coulombs_friction_along_the_path(wiped):
     assert np.abs(wrench[cruise] @ frame[:, 0]).max() < 0.01 * 10.0  # the tool's inertia only
 
 
+def test_the_garbage_collector_never_traverses_the_startup_objects_in_the_loop():
+    """A full collection of this process (MuJoCo, scipy imported) takes some 50 ms, 50
+    periods of a 1 kHz robot: the loop freezes what exists when the task starts (the
+    samples see it frozen) and unfreezes it at the end."""
+    import gc
+
+    frozen = []
+
+    class Watching(Recording):
+        def _sample(self):
+            if len(self.samples) % 500 == 0:  # the count walks the frozen objects: seldom
+                frozen.append(gc.get_freeze_count())
+            return super()._sample()
+
+    scenario = load("wipe-arm", ["path.waypoints=[[0.0, 0.0], [0.005, 0.0]]"])
+    stage = ControlStage(build_compensator(scenario), scenario.supervisor)
+    run_robot(scenario, Watching(scenario), stage)
+    assert len(frozen) > 5 and min(frozen) > 10_000  # at each sample looked at: the imports
+    assert gc.get_freeze_count() == 0
+
+
 def test_a_lateral_fault_stops_the_path_and_retracts():
     _, _, r = wipe("wipe-arm", "path.max_lateral=5e-6")
     m = r.meta

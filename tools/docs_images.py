@@ -66,7 +66,9 @@ COMMANDS: dict[str, list[str] | None] = {
         "franka-press on the simulated Franka (franky-sim) and on the project's arm model",
     ],
     "wipe-arm": ["run", "wipe-arm", "--out", "{out}"],
+    "wipe-flat-arm": ["run", "wipe-flat-arm", "--out", "{out}"],
     "franka-wipe": None,
+    "franka-wipe-flat": None,
     "ur-wipe": None,
 }
 
@@ -112,6 +114,8 @@ IMAGES = {
     "wipe-arm.png": ("wipe-arm", "wipe.png"),
     "franka-wipe.png": ("franka-wipe", "wipe.png"),
     "ur-wipe.png": ("ur-wipe", "wipe.png"),
+    "wipe-flat-arm.png": ("wipe-flat-arm", "wipe.png"),
+    "franka-wipe-flat.png": ("franka-wipe-flat", "wipe.png"),
 }
 SLOW = {
     "uniformity",
@@ -122,7 +126,9 @@ SLOW = {
     "uniform-arm",
     "robot",
     "wipe-arm",
+    "wipe-flat-arm",
     "franka-wipe",
+    "franka-wipe-flat",
     "ur-wipe",
 }
 
@@ -135,7 +141,9 @@ def served(kind: str, scenario: str, out: Path) -> None:
     try:
         assert server.stdout is not None and server.stdout.readline()  # serving
         robot = ["robot", scenario, "--robot", kind, "--host", "127.0.0.1"]
-        subprocess.run([*cli, *robot, "--out", str(out)], check=True)
+        done = subprocess.run([*cli, *robot, "--out", str(out)], check=False)
+        if done.returncode not in (0, 1):  # 1: its verdict (franka-wipe-flat's may be)
+            raise subprocess.CalledProcessError(done.returncode, done.args)
     finally:
         server.terminate()
         server.wait()
@@ -156,6 +164,7 @@ def robot_runs(out: Path) -> None:
 BEFORE = {
     "robot": robot_runs,
     "franka-wipe": functools.partial(served, "franka", "franka-wipe"),
+    "franka-wipe-flat": functools.partial(served, "franka", "franka-wipe-flat"),
     "ur-wipe": functools.partial(served, "ur", "ur-wipe"),
 }
 

@@ -151,13 +151,20 @@ class Arm:
         velocity = self._jacp @ self._qvel  # the whole product: its row rounds as tip_state's
         return float(self._tip_pos[1]) / IN, float(velocity[1]) / IN
 
-    def apply_tip_force(self, force_lbf: tuple[float, float, float] | np.ndarray) -> None:
-        """An external force (lbf, world frame) at the tool tip, as a wrench at the tool's COM."""
+    def apply_tip_force(
+        self,
+        force_lbf: tuple[float, float, float] | np.ndarray,
+        moment: np.ndarray | None = None,
+    ) -> None:
+        """An external force (lbf, world frame) at the tool tip, and a ``moment`` (N m,
+        world frame) if given, as a wrench at the tool's COM."""
         fx, fy, fz = (float(v) * LBF for v in force_lbf)
         px, py, pz = self._tip_pos.tolist()
         cx, cy, cz = self._tool_com.tolist()
         rx, ry, rz = px - cx, py - cy, pz - cz
         self._wrench[:] = (fx, fy, fz, ry * fz - rz * fy, rz * fx - rx * fz, rx * fy - ry * fx)
+        if moment is not None:
+            self._wrench[3:] += moment
 
     def measured_force(self) -> np.ndarray:
         """External force on the tool (lbf, world frame) from the wrist F/T sensor.

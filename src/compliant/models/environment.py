@@ -63,6 +63,10 @@ class SurfaceParams:
     - ``friction``: Coulomb's coefficient along the surface, ``|F_t| = friction F``
       against the tangent motion (the robot simulators'; the one-axis plant has no
       tangent force).
+    - ``misalign``: degrees: the robot simulators' plane is the task frame's turned by
+      this rotation vector about its tangent axes ``t1``, ``t2`` (a surface that is not
+      where the scenario's frame says: a flat tool's moments (:mod:`compliant.models.face`)
+      can find it).
     - ``absent``: ``((t0, t1), ...)``: the surface is removed over ``[t0, t1)`` (contact
       loss) and restored after (re-contact).
     - ``keep_force``: a time change of stiffness keeps the force continuous (the new
@@ -79,6 +83,7 @@ class SurfaceParams:
     strips: tuple[tuple[float, float, float], ...] = ()
     strip_width: float = 0.0
     friction: float = 0.0
+    misalign: tuple[float, float] = (0.0, 0.0)
     absent: tuple[tuple[float, float], ...] = ()
     keep_force: bool = False
     jump_time: float = math.inf
@@ -98,6 +103,12 @@ class SurfaceParams:
                 raise ValueError(
                     f"SurfaceParams.changes[{i}] must be (t, k_en > 0), got {change!r}"
                 )
+        turn = self.misalign
+        if len(turn) != 2 or not all(isinstance(a, float) and abs(a) < 90.0 for a in turn):
+            raise ValueError(
+                f"SurfaceParams.misalign must be two angles in degrees, each within 90 "
+                f"(about the task frame's t1, t2), got {turn!r}"
+            )
         for i, window in enumerate(self.absent):
             if len(window) != 2 or not window[0] <= window[1]:
                 raise ValueError(f"SurfaceParams.absent[{i}] must be (t0 <= t1), got {window!r}")

@@ -439,14 +439,19 @@ def plot_compare(runs: dict[str, Result], path: str | Path, *, title: str) -> Pa
 def plot_wipe(result: Result, surface: Any, path: Any, out: str | Path, *, title: str) -> Path:
     """A robot's wipe (a scenario with a ``[path]``), against the path length done (mm):
     the normal force and its setpoint with the 10% band; the speed along the path and the
-    feed-rate override; the distance from the path. Shaded: the material under the tool
-    (``surface``'s strips, along the task frame's x, at the point of ``path`` reached)."""
+    feed-rate override; the distance from the path; with the moments controlled
+    (``robot.selection``), the moments about the tangent axes and the tool's turn about
+    them. Shaded: the material under the tool (``surface``'s strips, along the task
+    frame's x, at the point of ``path`` reached)."""
     c = result.columns
     moving = (c["phase"] == 2) & (c["s"] > 0.0)
     s = c["s"][moving] * 1e3
     dt = float(result.meta.get("dt", c["t"][1] - c["t"][0]))
     speed = np.gradient(c["s"], dt)[moving] * 1e3
-    fig, (ax_f, ax_v, ax_d) = plt.subplots(3, 1, figsize=(7.6, 6.8), sharex=True)
+    turned = "M_t_peak" in result.meta
+    rows = 4 if turned else 3
+    fig, axes = plt.subplots(rows, 1, figsize=(7.6, 2.27 * rows), sharex=True)
+    ax_f, ax_v, ax_d = axes[:3]
     ax_f.set_title(wrap(title), fontsize=10)
     if not moving.any():
         ax_f.text(
@@ -470,7 +475,19 @@ def plot_wipe(result: Result, surface: Any, path: Any, out: str | Path, *, title
     feed.set_ylim(0.0, 110.0)
     ax_d.plot(s, c["d_lat"][moving] * 1e3, color="tab:red")
     ax_d.set_ylabel("distance from the path (mm)")
-    ax_d.set_xlabel("path length done (mm)")
+    if turned:
+        ax_m = axes[3]
+        for axis, color in (("t1", "tab:blue"), ("t2", "tab:orange")):
+            ax_m.plot(s, c[f"M_{axis}"][moving], color=color, lw=0.8, label=f"moment about {axis}")
+        ax_m.set_ylabel("moment (N m)")
+        turn = ax_m.twinx()
+        for axis, color in (("t1", "tab:blue"), ("t2", "tab:orange")):
+            degrees = np.degrees(c[f"theta_{axis}"][moving])
+            turn.plot(s, degrees, "--", color=color, lw=0.8, label=f"tool's turn about {axis}")
+        turn.set_ylabel("tool's turn (degrees)")
+        handles = [*ax_m.get_legend_handles_labels()[0], *turn.get_legend_handles_labels()[0]]
+        ax_m.legend(handles=handles, loc="lower right", fontsize=7, frameon=False, ncol=2)
+    axes[-1].set_xlabel("path length done (mm)")
     along = np.array([path.point(v)[0] for v in c["s"][moving]])  # task x under the tool
     material = np.full(along.shape, -1)
     for i, (s_min, s_max, _) in reversed(list(enumerate(surface.strips))):
@@ -481,12 +498,12 @@ def plot_wipe(result: Result, surface: Any, path: Any, out: str | Path, *, title
         if len(s) == 0 or material[lo] < 0:
             continue
         k = surface.strips[material[lo]][2]
-        for ax in (ax_f, ax_v, ax_d):
+        for ax in axes:
             ax.axvspan(s[lo], s[hi - 1], color=shades[material[lo]], alpha=0.3, lw=0)
         ax_f.text(
             s[lo], 1.0, f" {k:,.0f} N/m", va="top", fontsize=7, transform=ax_f.get_xaxis_transform()
         )
-    for ax in (ax_f, ax_v, ax_d):
+    for ax in axes:
         ax.grid(True, alpha=0.3)
     handles = [*ax_v.get_legend_handles_labels()[0], *feed.get_legend_handles_labels()[0]]
     ax_v.legend(handles=handles, loc="lower right", fontsize=8, frameon=False)

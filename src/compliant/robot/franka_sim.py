@@ -11,7 +11,11 @@ with four changes, each made by subclassing or wrapping, none by editing it:
   against its motion in the plane (below 1 mm/s proportionally to the speed), applied
   to the hand through MuJoCo's ``xfrc_applied`` each physics step. ``environment.strips``
   lie along the task frame's x from the start pose (the path's, from the contact point),
-  their edges ``strip_width`` wide. MuJoCo's own soft contact is nearly rigid
+  their edges ``strip_width`` wide. ``environment.misalign`` turns the plane from the
+  task frame (through the same point); a ``[tool]`` of some ``radius`` meets it with a
+  flat face across the hand's z (:mod:`compliant.models.face`: its moments on the hand,
+  about the tool centre point, reported with the force; the stiffness the one under the
+  face's centre). MuJoCo's own soft contact is nearly rigid
   whatever its ``solref``, so its stiffness would not be the scenario's; this one is, in
   N/m. ``environment.changes`` times count from the first contact of a press (a contact
   after more than 0.5 s without one starts a new press), so that "the stiffness drops
@@ -44,9 +48,11 @@ from collections.abc import Callable
 from typing import Any
 
 import numpy as np
+from scipy.spatial.transform import Rotation
 
 from .._numeric import cross3
 from ..models.environment import strips_at
+from ..models.face import Face
 from .realtime import paced
 
 __all__ = ["HOST", "TCP_OFFSET", "serve"]
@@ -65,6 +71,10 @@ class Surface:
         env = scenario.surface
         frame = scenario.robot.frame
         self.direction, self.tangent = frame[:, 2], frame[:, 0]
+        turn = np.radians(env.misalign[0]) * frame[:, 0] + np.radians(env.misalign[1]) * frame[:, 1]
+        self.normal = Rotation.from_rotvec(turn).apply(self.direction)  # the plane's, into it
+        tool = scenario.tool
+        self.face = Face(tool.radius) if tool is not None and tool.radius > 0.0 else None
         self.gap = float(env.x_e)  # m beyond the start pose, along the normal
         self.k_en, self.c_e = float(env.k_en), float(env.c_e)
         self.friction = float(env.friction)
@@ -74,6 +84,7 @@ class Surface:
         self.start: np.ndarray | None = None  # the tool centre point at start (m)
         self.contact_time: float | None = None  # sim time of the first contact
         self.force = np.zeros(3)  # on the robot, base frame (N)
+        self.moment = np.zeros(3)  # on the robot about the tool centre point, base frame (N m)
         self.time = 0.0
         self.left = 0.0
         self._hand: int | None = None
@@ -100,16 +111,22 @@ class Surface:
         self.time = float(d.time)
         R = d.xmat[h].reshape(3, 3)
         tcp = d.xpos[h] + R[:, 2] * TCP_OFFSET
-        along = float(self.direction @ tcp)
-        if self.plane is None:
-            self.plane, self.start = along + self.gap, tcp.copy()
-        depth = along - self.plane
-        if depth <= 0.0:
+        if self.plane is None:  # the plane through the point gap beyond the start
+            self.start = tcp.copy()
+            self.plane = float(self.normal @ (tcp + self.gap * self.direction))
+        depth = float(self.normal @ tcp) - self.plane
+        k = self.stiffness(tcp) if self.face is not None or depth > 0.0 else 0.0
+        spring, moment = (
+            (k * depth, np.zeros(3))
+            if self.face is None
+            else self.face.press(depth, R, self.normal, k)
+        )
+        if spring <= 0.0:
             if self.contact_time is not None and self.time - self.left > RESTART_SECONDS:
                 self.contact_time = None  # a new press: the schedule starts again
-            if self.force.any():
+            if self.force.any() or self.moment.any():
                 d.xfrc_applied[h] = 0.0
-                self.force = np.zeros(3)
+                self.force, self.moment = np.zeros(3), np.zeros(3)
             return
         if self.contact_time is None:
             self.contact_time = self.time
@@ -117,15 +134,15 @@ class Surface:
         v = np.zeros(6)
         mujoco.mj_objectVelocity(m, d, mujoco.mjtObj.mjOBJ_BODY, h, v, 0)  # [angular, linear]
         velocity = v[3:] + cross3(v[:3], tcp - d.xpos[h])
-        rate = float(self.direction @ velocity)
-        push = max(self.stiffness(tcp) * depth + (self.c_e * rate if rate > 0 else 0.0), 0.0)
-        self.force = -push * self.direction
+        rate = float(self.normal @ velocity)
+        push = max(spring + (self.c_e * rate if rate > 0 else 0.0), 0.0)
+        self.force, self.moment = -push * self.normal, moment
         if self.friction:
-            slide = velocity - rate * self.direction  # in the plane
+            slide = velocity - rate * self.normal  # in the plane
             speed = float(np.sqrt(slide @ slide))
             self.force = self.force - self.friction * push * slide / max(speed, STICK_SPEED)
         d.xfrc_applied[h, :3] = self.force
-        d.xfrc_applied[h, 3:] = cross3(tcp - d.xipos[h], self.force)  # about the COM
+        d.xfrc_applied[h, 3:] = cross3(tcp - d.xipos[h], self.force) + moment  # about the COM
 
 
 class Load:
@@ -173,6 +190,7 @@ def _robot_class(base: type, surface: Surface, load: Load | None) -> type:
             s = super().state
             applied = np.zeros(6)  # the wrench the tool applies, at the tool centre point
             applied[:3] = -surface.force  # on the surface
+            applied[3:] = -surface.moment
             if load is not None:
                 applied += load.wrench()
             R = self.kinematics(np.array(self._get_state().q)).rotation

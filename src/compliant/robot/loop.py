@@ -23,16 +23,27 @@ drives it through the phases of a force task along the scenario's normal
    speed, then hold.
 
 The normal and the tangent plane are the task frame's (``robot.normal`` and ``tilt``);
-the orientation holds the pose the robot started in. The watchdog:
+``robot.selection`` says what each of its axes does: the tangent axes follow the path
+or hold, the rotations hold the pose the robot started in, or, about a tangent axis
+made ``"force"``, turn under that axis's own supervised compensator (the scenario's
+``[moment]``) so that the measured moment about it (N m, tared like the force, the load's
+removed) holds ``M_r``: ``theta_c = theta_f`` (rad) from the start orientation, about the
+task frame's axis, measured the same way (a flat tool on a surface it is not square to
+turns until it lies on it; the force phase only, held from the approach and through the
+retraction). A fault on any axis ends the task as the normal's does. The watchdog:
 a wrench bit-identical for ``stale_samples`` samples is stale (each such sample reaches
 the supervisor as dropped, which faults after its ``max_dropped``); a gap between two
 samples beyond ``max_gap``, or a lost connection, is a fault that ends the task holding
 the last pose. Every exit, Ctrl-C included, ends by :meth:`Robot.stop` (hold the last
-commanded pose and finish the motion) and returns what was recorded.
+commanded pose and finish the motion) and returns what was recorded. The objects that
+exist when the task starts are frozen out of the garbage collector's reach for its
+length (``gc.freeze``): a full collection of a process that has imported MuJoCo and
+scipy took some 50 ms, a period that a 1 kHz robot would have missed 50 times.
 """
 
 from __future__ import annotations
 
+import gc
 import math
 import time
 from collections.abc import Callable
@@ -97,7 +108,9 @@ def run_robot(
     tared), ``F_target``, ``x_f``, the law's signals, ``period`` (s between samples, the
     robot's clock); on a path also ``s`` (m of path done), ``d_lat`` (m, the tool's
     distance from the path in the tangent plane), ``feed`` (the override) and ``F_n``
-    (``F``, the normal force). ``meta`` holds the faults, the timing (the robot's clock
+    (``F``, the normal force); on every run ``M_t1``, ``M_t2`` (N m: the measured moments
+    about the tangent axes, tared) and ``theta_t1``, ``theta_t2`` (rad: the tool's turn
+    about them from the start). ``meta`` holds the faults, the timing (the robot's clock
     and the wall clock), how the run ended and, on a path, ``path_done``,
     ``force_in_band``, ``F_n_peak`` and ``d_lat_max`` (:meth:`_Walk.figures`).
     """
@@ -110,16 +123,19 @@ def run_robot(
     frame = task.frame
     d, tangents = frame[:, 2], frame[:, :2]
     walk = None if scenario.path is None else _Walk(scenario.path, stage.dt)
+    turns = _Turns(scenario)
     rows: list[tuple[float, ...]] = []
     logged: list[tuple[Any, ...]] = []
     faults: list[dict[str, Any]] = []
     ending = "completed"
     dt = stage.dt
     stage.reset()
+    gc.collect()
+    gc.freeze()  # what exists now is never traversed again: no 50 ms pause in the loop
     first = robot.start()
     origin = first.pose.copy()
     p0 = float(d @ origin[:3, 3])  # the start, along the normal
-    bias = np.zeros(3)  # the sensor's force bias, tool frame (N)
+    bias = np.zeros(6)  # the sensor's bias, tool frame (N, N m)
     contact, x_cmd, retract_from = math.nan, 0.0, 0.0  # x_cmd: from the start
     phase, phase_t, tared = 0, 0.0, 0
     last_wrench, same = first.wrench, 0
@@ -129,11 +145,11 @@ def run_robot(
 
     def record(t: float, x: float, F: float, F_target: float, x_f: float, gap: float) -> None:
         along = (
-            (0.0, 0.0, 0.0) if walk is None else walk.row(tangents.T @ (position - origin[:3, 3]))
+            (0.0, 0.0, 0.0) if walk is None else walk.row(turns.on_plane(position - origin[:3, 3]))
         )
-        row = (t, phase, x, x_cmd, F, F_target, x_f, *along, gap, time.perf_counter())
+        row = (t, phase, x, x_cmd, F, F_target, x_f, *along, *M, *theta, gap, time.perf_counter())
         _record(rows, logged, stage, row, observer)
-        robot.command(_pose(origin, d, x_cmd, tangents, walk))
+        robot.command(_pose(origin, d, x_cmd, walk, turns))
 
     try:
         while True:
@@ -146,21 +162,22 @@ def run_robot(
                 break
             position, R = sample.pose[:3, 3], sample.pose[:3, :3]
             x = float(d @ position) - p0
-            force = sample.wrench[:3]
-            if payload is not None:
-                force = force - payload.weight(R)[:3]
+            wrench = sample.wrench if payload is None else sample.wrench - payload.weight(R)
             same = same + 1 if np.array_equal(sample.wrench, last_wrench) else 0
             last_wrench = sample.wrench
             stale = same >= task.stale_samples
             if phase == 0:
                 tared += 1
-                bias += (R.T @ force - bias) / tared
-            F = float(d @ (force - R @ bias))
+                bias[:3] += (R.T @ wrench[:3] - bias[:3]) / tared
+                bias[3:] += (R.T @ wrench[3:] - bias[3:]) / tared
+            F = float(d @ (wrench[:3] - R @ bias[:3]))
+            M = tangents.T @ (wrench[3:] - R @ bias[3:])
+            theta = tangents.T @ turns.turned(R @ origin[:3, :3].T)
             F_target, x_f = 0.0, 0.0
             if phase == 0:  # tare
                 if t + 0.5 * dt >= task.tare_time:
                     phase, phase_t = 1, t
-                    load = float(np.linalg.norm(bias))
+                    load = float(np.linalg.norm(bias[:3]))
                     if load > task.tare_max:
                         faults.append(_fault(t, "tare", _under_load(load, task, payload)))
                         ending = "fault"
@@ -179,21 +196,32 @@ def run_robot(
                 F_target = F_r
                 measured = None if stale else F
                 stepped.append(t)
+                rise = 0.0 if walk is None else float(d @ turns.plane() @ walk.point())
                 x_c = stage.step(
-                    measured, F_r=F_r, x_r=scenario.reference.x_r, v=0.0, x_e=0.0, x=x - contact
+                    measured,
+                    F_r=F_r,
+                    x_r=scenario.reference.x_r,
+                    v=0.0,
+                    x_e=0.0,
+                    x=x - contact - rise,
                 )
                 x_f = stage.x_f
+                turns.step(None if stale else M, theta)
                 if "F_m" in stage.signal_names:
                     F_target = float(stage.state.F_m)
                 x_cmd = contact + x_c
                 rising = sp is not None and tau < sp.rise_time
                 end = tau + 0.5 * dt >= scenario.duration
+                faulted = bool(stage.faults or turns.faults)
                 if walk is not None:
-                    lateral = walk.advance(F - F_target, F_target, rising, bool(stage.faults))
+                    waiting = rising or not turns.settled()  # the path waits for both
+                    lateral = walk.advance(F - F_target, F_target, waiting, faulted)
                     if lateral:
                         faults.append(_fault(t, "lateral", lateral))
                         ending = "fault"
                     end = end or walk.finished(t) or bool(lateral)
+                if turns.faults:  # a moment's fault ends the task: retract
+                    end, ending = True, "fault"
                 if end:
                     phase, phase_t, retract_from = 3, t, x_cmd
             else:  # retract
@@ -211,15 +239,20 @@ def run_robot(
         ending = "interrupted"
     finally:
         robot.stop()
+        gc.unfreeze()
     for f in stage.faults:  # the supervisor counts the samples it took: the run's time
         faults.append(_fault(stepped[min(f.sample, len(stepped) - 1)], f.kind, f.detail))
-    tare = float(d @ origin[:3, :3] @ bias)  # along the normal, at the start
+    for axis, f in turns.faults:
+        t_f = stepped[min(f.sample, len(stepped) - 1)]
+        faults.append(_fault(t_f, f.kind, f"about the task frame's {axis}: {f.detail}"))
+    tare = float(d @ origin[:3, :3] @ bias[:3])  # along the normal, at the start
     result = _result(rows, logged, stage, faults, ending, contact, tare, task.late_period)
     if walk is None:  # a press: no path columns
         for name in ("s", "d_lat", "feed", "F_n"):
             del result.columns[name]
     result.meta["units"] = scenario.units
     result.meta["task_frame"] = frame.tolist()  # columns t1, t2, n in the base frame
+    result.meta.update(turns.figures(result.columns))
     if walk is not None:
         result.meta.update(walk.figures(result.columns, scenario.setpoint))
         if stage.faults and ending == "completed":
@@ -241,15 +274,16 @@ class _Walk:
         self.d_lat = 0.0
         self.done_at: float | None = None  # when the path's end was reached
 
-    def advance(self, error: float, F_r: float, rising: bool, faulted: bool) -> str:
-        """One period of the path; a lateral fault's message, or ''."""
+    def advance(self, error: float, F_r: float, waiting: bool, faulted: bool) -> str:
+        """One period of the path (``waiting``: not yet to start, the setpoint rising or
+        the tool turning); a lateral fault's message, or ''."""
         p = self.p
         if faulted:  # a fault (before the motion or along it): the path brakes to rest, ends
             self.feed = 0.0
             self.motion.halt()
             return ""
         if not self.moving:
-            inside = not rising and abs(error) <= p.settle_band * abs(F_r) and F_r > 0
+            inside = not waiting and abs(error) <= p.settle_band * abs(F_r) and F_r > 0
             self.settled = self.settled + self.dt if inside else 0.0
             self.moving = self.settled + 0.5 * self.dt >= p.settle_time
             return ""
@@ -298,15 +332,114 @@ class _Walk:
         }
 
 
+class _Turns:
+    """The rotations about the tangent axes that ``robot.selection`` force-controls (the
+    module docstring): one supervised stage each, from the scenario's ``[moment]``."""
+
+    def __init__(self, scenario: Any) -> None:
+        from ..control.registry import COMPENSATORS
+        from .ur import matrix_rotvec
+
+        task, m = scenario.robot, scenario.moment
+        self.turned = matrix_rotvec  # the rotation vector of a turn (rad)
+        self.tangents = task.frame[:, :2]
+        self.normal = task.frame[:, 2]
+        self._plane = (np.zeros(2), self.tangents, task.frame)  # the last turn, its plane
+        self.axes = task.moments  # 0: about t1, 1: about t2
+        self.stages: list[ControlStage] = []
+        if m is not None:
+            law = COMPENSATORS[m.controller_type].compensator
+            self.stages = [ControlStage(law(m.controller), m.supervisor) for _ in self.axes]
+            for s in self.stages:
+                s.reset()
+        self.M_r = 0.0 if m is None else m.M_r
+        omega_f = math.inf if m is None else m.omega_f
+        self.blend = 1.0 - math.exp(-omega_f * scenario.dt)  # the low-pass's, a sample
+        self.M_f = np.zeros(2)  # the filtered moments (N m)
+        self.settle_band = math.inf if m is None else m.settle_band
+        self.theta_c = np.zeros(2)  # rad about t1, t2 from the start orientation
+
+    def step(self, M: np.ndarray | None, theta: np.ndarray) -> None:
+        """One sample of each moment's stage: ``M`` the measured moments about t1, t2
+        (N m; None: no fresh reading), low-passed at ``omega_f``; ``theta`` the tool's turn
+        about them (rad)."""
+        if M is not None:
+            self.M_f += self.blend * (M - self.M_f)
+        for i, stage in zip(self.axes, self.stages, strict=True):
+            measured = None if M is None else float(self.M_f[i])
+            self.theta_c[i] = stage.step(
+                measured, F_r=self.M_r, x_r=0.0, v=0.0, x_e=0.0, x=float(theta[i])
+            )
+
+    def settled(self) -> bool:
+        """Whether the moments are within ``moment.settle_band`` of ``M_r`` (filtered; a
+        path starts only then: the tool lies on the surface before it moves)."""
+        error = np.abs(self.M_f - self.M_r)[list(self.axes)]
+        return bool(np.all(error <= self.settle_band))
+
+    @property
+    def faults(self) -> list[tuple[str, Any]]:
+        """Each moment axis's supervisor faults, with its axis's name."""
+        named = zip(self.axes, self.stages, strict=True)
+        return [(("t1", "t2")[i], f) for i, s in named for f in s.faults]
+
+    def rotation(self) -> np.ndarray | None:
+        """The commanded turn from the start orientation (base frame), None if none."""
+        if not self.stages:
+            return None
+        from .ur import rotvec_matrix
+
+        return rotvec_matrix(self.tangents @ self.theta_c)
+
+    def plane(self) -> np.ndarray:
+        """The tangent plane the path moves in (columns t1, t2, base frame): the task
+        frame's, turned as the tool is (the surface its face found lies there)."""
+        if not np.array_equal(self._plane[0], self.theta_c):
+            turn = self.rotation()
+            tangents = self.tangents if turn is None else turn @ self.tangents
+            basis = np.column_stack([tangents, self.normal])
+            self._plane = (self.theta_c.copy(), tangents, basis)
+        return self._plane[1]
+
+    def on_plane(self, moved: np.ndarray) -> np.ndarray:
+        """A displacement from the start (m, base frame) in the path's coordinates: along
+        the tangents of :meth:`plane`, what the force loop moved along the normal not
+        counted (the oblique projection; the task frame's own where nothing turned)."""
+        self.plane()
+        if not self.stages:
+            return self.tangents.T @ moved
+        return np.linalg.solve(self._plane[2], moved)[:2]
+
+    def figures(self, c: dict[str, np.ndarray]) -> dict[str, Any]:
+        """``M_t_peak`` (N m: the largest measured moment about the tangent plane in the
+        force phase) and ``theta_t_final`` (rad: the tool's last turn about t1, t2), with
+        moment control only."""
+        if not self.stages:
+            return {}
+        force = c["phase"] == 2
+        M = np.hypot(c["M_t1"], c["M_t2"])[force]
+        return {
+            "M_t_peak": float(np.max(M, initial=0.0)),
+            "theta_t_final": [float(c["theta_t1"][-1]), float(c["theta_t2"][-1])],
+        }
+
+
 def _pose(
-    origin: np.ndarray, d: np.ndarray, x: float, tangents: np.ndarray, walk: _Walk | None
+    origin: np.ndarray,
+    d: np.ndarray,
+    x: float,
+    walk: _Walk | None,
+    turns: _Turns,
 ) -> np.ndarray:
     """The start pose moved by ``x`` along the normal ``d`` and, on a path, to the path's
-    point in the tangent plane (the columns of ``tangents``)."""
+    point in the tangent plane (:meth:`_Turns.plane`), turned by the moments' command."""
     pose = origin.copy()
     pose[:3, 3] = origin[:3, 3] + x * d
     if walk is not None:
-        pose[:3, 3] += tangents @ walk.point()
+        pose[:3, 3] += turns.plane() @ walk.point()
+    turn = turns.rotation()
+    if turn is not None:
+        pose[:3, :3] = turn @ origin[:3, :3]
     return pose
 
 
@@ -325,7 +458,10 @@ def _fault(t: float, kind: str, detail: str) -> dict[str, Any]:
 
 
 #: The columns of a robot run the loop records itself (the law's signals follow).
-COLUMNS = ("t", "phase", "x", "x_c", "F", "F_target", "x_f", "s", "d_lat", "feed")
+COLUMNS = (
+    *("t", "phase", "x", "x_c", "F", "F_target", "x_f", "s", "d_lat", "feed"),
+    *("M_t1", "M_t2", "theta_t1", "theta_t2"),
+)
 
 
 def _record(rows, logged, stage, row, observer) -> None:

@@ -13,7 +13,7 @@ import numpy as np
 
 from .._numeric import check_params
 
-__all__ = ["NORMALS", "RobotParams", "ToolParams", "named_frame"]
+__all__ = ["AXES", "MODES", "NORMALS", "RobotParams", "ToolParams", "named_frame"]
 
 #: The base-frame directions a scenario may name as the surface normal, pointing into it.
 NORMALS = {
@@ -23,6 +23,27 @@ NORMALS = {
     "-y": (0.0, -1.0, 0.0),
     "+z": (0.0, 0.0, 1.0),
     "-z": (0.0, 0.0, -1.0),
+}
+
+
+#: The task frame's axes a ``robot.selection`` names, in order: along and about x, y, z.
+AXES = ("x", "y", "z", "rx", "ry", "rz")
+#: What each axis of the selection may do: the modes allowed on it (the first the default).
+MODES = {
+    "x": ("path", "hold"),
+    "y": ("path", "hold"),
+    "z": ("force",),
+    "rx": ("hold", "force"),
+    "ry": ("hold", "force"),
+    "rz": ("hold",),
+}
+#: Why a mode is refused on an axis: what the contact gives there.
+_WHY = {
+    "x": "the tangent axes follow the path or hold (the surfaces give them only friction)",
+    "y": "the tangent axes follow the path or hold (the surfaces give them only friction)",
+    "z": "the normal is the force axis: the task presses along it",
+    "rz": "no contact model gives a moment about the normal to control (the tool spins "
+    "freely on a flat face): it holds",
 }
 
 
@@ -62,6 +83,12 @@ class RobotParams:
       ``approach_max`` is a fault.
     - ``retract`` (m), ``retract_speed`` (m/s): at the end, back off the surface by
       ``retract`` at ``retract_speed``, then hold.
+    - ``selection``: what each axis of the task frame does (:data:`AXES`: along x, y, z
+      and about them): ``"path"`` (the tangent axes follow a ``[path]``; without one
+      they hold), ``"hold"`` (the start pose's), ``"force"`` (the normal: the
+      ``[controller]`` holds the ``[setpoint]``; about the tangent axes: each its own
+      ``[moment]`` compensator holding the moment ``M_r`` about it, so that a flat tool
+      turns until it lies on the surface). A path that moves along a held axis is refused.
     - ``late_period`` (s): a control period longer than this is a deadline miss;
       ``max_gap`` (s): a gap between two samples longer than this is a fault;
       ``stale_samples``: this many samples in a row with a bit-identical wrench is a
@@ -79,6 +106,7 @@ class RobotParams:
     approach_max: float = 0.1
     retract: float = 0.03
     retract_speed: float = 0.02
+    selection: tuple[str, ...] = ("path", "path", "force", "hold", "hold", "hold")
     late_period: float = 0.002
     max_gap: float = 0.05
     stale_samples: int = 20
@@ -93,6 +121,19 @@ class RobotParams:
             raise ValueError(
                 f"RobotParams.tilt must be three angles in degrees (about x, y, z), got {tilt!r}"
             )
+        selection = self.selection
+        if len(selection) != len(AXES):
+            raise ValueError(
+                f"RobotParams.selection must name a mode for each of {', '.join(AXES)}, "
+                f"got {len(selection)}: {list(selection)!r}"
+            )
+        for axis, mode in zip(AXES, selection, strict=True):
+            if mode not in MODES[axis]:
+                allowed = " or ".join(repr(m) for m in MODES[axis])
+                why = f": {_WHY[axis]}" if axis in _WHY else ""
+                raise ValueError(
+                    f"RobotParams.selection: {axis} may be {allowed}, got {mode!r}{why}"
+                )
         g = self.gravity
         if not (len(g) == 3 and all(isinstance(v, float) and math.isfinite(v) for v in g)):
             raise ValueError(f"RobotParams.gravity must be three finite numbers (m/s^2), got {g!r}")
@@ -124,6 +165,15 @@ class RobotParams:
         return turn @ named_frame(np.array(NORMALS[self.normal]))
 
     @property
+    def moments(self) -> tuple[int, ...]:
+        """The tangent axes (0: ``t1``, 1: ``t2``) whose moment is force-controlled."""
+        return tuple(i for i, axis in enumerate(("rx", "ry")) if self.mode(axis) == "force")
+
+    def mode(self, axis: str) -> str:
+        """The selection's mode of ``axis`` (one of :data:`AXES`)."""
+        return self.selection[AXES.index(axis)]
+
+    @property
     def direction(self) -> np.ndarray:
         """The unit normal, into the surface, in the base frame: the task frame's z."""
         return self.frame[:, 2]
@@ -131,15 +181,19 @@ class RobotParams:
 
 @dataclass(frozen=True, slots=True)
 class ToolParams:
-    """The load the robot simulators' tool carries (``[tool]``; a real robot's is what it
-    is): ``mass`` (kg) centred at ``com`` (m, the tool frame, from the tool centre point),
-    read by the wrench sensor as a tool the controller was not told of."""
+    """The robot simulators' tool (``[tool]``; a real robot's is what it is): a load of
+    ``mass`` (kg) centred at ``com`` (m, the tool frame, from the tool centre point), read
+    by the wrench sensor as a tool the controller was not told of; and its contact:
+    ``radius`` (m) of a flat circular face across the tool's z at the tool centre point,
+    whose tilt on the surface gives moments (:mod:`compliant.models.face`), or 0: a point
+    (no moment)."""
 
     mass: float = 0.0
     com: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    radius: float = 0.0
 
     def __post_init__(self) -> None:
-        check_params(self, nonnegative=("mass",))
+        check_params(self, nonnegative=("mass", "radius"))
         c = self.com
         if not (len(c) == 3 and all(isinstance(v, float) and math.isfinite(v) for v in c)):
             raise ValueError(f"ToolParams.com must be three finite numbers (m), got {c!r}")

@@ -32,6 +32,9 @@ beyond the tool's start pushes on the tip (``F = k_e d + c_e d'``, N/m; the
 ``environment.changes`` count from the first contact of a press, as the simulated
 Franka's). ``actual_TCP_pose`` and ``actual_TCP_speed`` are the tip's after the period's
 last MuJoCo step (its orientation's drift from the held one included),
+``environment.misalign`` turns the plane from the task frame (through the same point),
+and a ``[tool]`` of some ``radius`` meets it with a flat face (:mod:`compliant.models.face`:
+its moments on the tip, the stiffness the one under the face's centre),
 ``actual_TCP_force`` the wrist F/T sensor's external wrench at that step (base frame,
 moments about the TCP; the tool's own weight removed, its inertia not, and a ``[tool]``
 load, the scenario's, read as a tool the controller was not told of); ``zeroFtSensor``
@@ -53,6 +56,7 @@ from scipy.spatial.transform import Rotation
 
 from ..arm import IN, LBF, Arm, ArmParams
 from ..models import FreeSpace, ServoAxis, ServoAxisParams, Surface, SurfaceParams
+from ..models.face import Face
 from . import rtde
 from .realtime import paced
 from .ur import matrix_rotvec, rotvec_matrix
@@ -108,6 +112,46 @@ def base_to_task(frame: np.ndarray) -> np.ndarray:
     return np.array([t1, n, np.cross(t1, n)])
 
 
+class _Contact:
+    """The surface on the arm's tip where it is not the point on a plane across the arm's
+    ``+y`` (module docstring): a plane turned by ``environment.misalign``, a flat face.
+    Arm frame, m, N."""
+
+    def __init__(self, env: Any, tool: Any) -> None:
+        radius = 0.0 if tool is None else tool.radius
+        self.face = Face(radius) if radius > 0.0 else None
+        self.general = self.face is not None or any(env.misalign)
+        t1, n = np.array([1.0, 0.0, 0.0]), np.array([0.0, 1.0, 0.0])  # the task's, arm frame
+        t2 = np.cross(n, t1)
+        turn = np.radians(env.misalign[0]) * t1 + np.radians(env.misalign[1]) * t2
+        self.n = Rotation.from_rotvec(turn).apply(n)  # the plane's normal, into it
+        self.point = np.array(TIP_START) * IN + float(env.x_e) * n  # a point of the plane
+        self.c_e, self.friction = float(env.c_e), float(env.friction)
+        self.F = 0.0  # the last normal force (N)
+
+    def wrench(
+        self, tip: np.ndarray, velocity: np.ndarray, R: np.ndarray, k_e: float
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """The surface's force (N) and moment (N m, about the tip) on the tip at position
+        ``tip`` (m) moving at ``velocity`` (m/s), the TCP's orientation ``R`` (its z the
+        face's normal), ``k_e`` (N/m) under it: the spring (C1), (C2), the damper while
+        moving in, Coulomb's friction along the plane."""
+        n = self.n
+        depth, rate = float(n @ (tip - self.point)), float(n @ velocity)
+        if self.face is None:
+            F, moment = max(k_e * depth, 0.0), np.zeros(3)
+        else:
+            F, moment = self.face.press(depth, R, n, k_e)
+        if F > 0.0 and rate > 0.0:
+            F += self.c_e * rate
+        self.F = F
+        force = -F * n
+        if self.friction and F > 0.0:
+            slide = velocity - rate * n
+            force -= self.friction * F * slide / max(float(np.sqrt(slide @ slide)), STICK_SPEED)
+        return force, moment
+
+
 class URSim:
     """The emulated controller and its arm (module docstring), stepped every period
     (``period``: the controller's, unless given: :mod:`compliant.robot.arm_robot`)."""
@@ -148,6 +192,7 @@ class URSim:
         )
         self.y_m, self.v_m = TIP_START[1], 0.0  # the normal servo's output (in, in/s)
         self.friction = float(env.friction)
+        self.contact = _Contact(env, tool)
         self.freeze_wrench_after = freeze_wrench_after
         self.lock = threading.RLock()
         self.time = 0.0
@@ -222,13 +267,19 @@ class URSim:
             pos, vel = arm.tip_state()
             if strips:  # along the task frame's x (the arm's) from the start, m
                 k_e = float(self.surface.stiffness(self._t, (pos[0] - TIP_START[0]) * IN))
-            self.F = float(self.surface.force((pos[1] - TIP_START[1]) * IN, vel[1] * IN, k_e))
-            drag = np.zeros(2)  # Coulomb's friction along the plane (the arm's x and z), N
-            if self.friction and self.F > 0.0:
-                slide = np.array([vel[0], vel[2]]) * IN
-                speed = float(np.sqrt(slide @ slide))
-                drag = -self.friction * self.F * slide / max(speed, STICK_SPEED)
-            arm.apply_tip_force((drag[0] / LBF, -self.F / LBF, drag[1] / LBF))
+            if self.contact.general:
+                R = d.site_xmat[arm.tip].reshape(3, 3) @ self.tcp_in_tip  # the TCP's
+                force, moment = self.contact.wrench(pos * IN, vel * IN, R, k_e)
+                self.F = self.contact.F
+                arm.apply_tip_force(force / LBF, moment)
+            else:
+                self.F = float(self.surface.force((pos[1] - TIP_START[1]) * IN, vel[1] * IN, k_e))
+                drag = np.zeros(2)  # Coulomb's friction along the plane (the arm's x and z), N
+                if self.friction and self.F > 0.0:
+                    slide = np.array([vel[0], vel[2]]) * IN
+                    speed = float(np.sqrt(slide @ slide))
+                    drag = -self.friction * self.F * slide / max(speed, STICK_SPEED)
+                arm.apply_tip_force((drag[0] / LBF, -self.F / LBF, drag[1] / LBF))
             arm.servo(self.q_d, self.qd_d)
             mujoco.mj_step2(m, d)
 

@@ -31,12 +31,13 @@ from ..models import (
     VirtualSurfaceParams,
 )
 from ..robot.params import RobotParams, ToolParams
-from ..robot.path import PathParams
+from ..robot.path import Path, PathParams
 from .coerce import ScenarioError, build_dataclass, coerce
 from .source import builtin_names, parse_override, read, set_key
 
 __all__ = [
     "ARRAY_SECTIONS",
+    "Moment",
     "Proximity",
     "Reference",
     "Scenario",
@@ -179,6 +180,7 @@ class Scenario:
     robot: RobotParams | None = None  # a robot scenario: the task on a real arm (SI)
     path: PathParams | None = None  # a robot scenario's path in the tangent plane
     tool: ToolParams | None = None  # the load of a robot simulator's tool
+    moment: Moment | None = None  # a robot scenario's moment loops (robot.selection)
 
     @property
     def samples(self) -> int:
@@ -195,6 +197,7 @@ MAX_SAMPLES = 1e15
 UNIT_SYSTEMS = ("in, s", "m, s")
 _SECTIONS = {
     "axis",
+    "moment",
     "arm",
     "robot",
     "path",
@@ -251,16 +254,8 @@ def validate(data: dict[str, Any], where: str) -> Scenario:
             f"duration / dt = {duration / dt:.3g} samples: more than a run can hold "
             f"({MAX_SAMPLES:.0e}); shorten the duration or lengthen dt"
         )
-    controller = dict(data["controller"]) if isinstance(data["controller"], dict) else None
-    if controller is None or "type" not in controller:
-        raise ScenarioError("controller: needs a 'type' (one of " + ", ".join(COMPENSATORS) + ")")
-    kind = controller.pop("type")
-    if kind not in COMPENSATORS:
-        raise ScenarioError(f"controller.type: unknown {kind!r} (one of {', '.join(COMPENSATORS)})")
+    kind, params = _controller(data["controller"], dt, "controller")
     entry = COMPENSATORS[kind]
-    params = build_dataclass(
-        entry.params, controller, "controller", fixed={**entry.fixed, "dt": dt}
-    )
     mode = entry.compensator.mode
     setpoint = (
         build_dataclass(Setpoint, data["setpoint"], "setpoint") if "setpoint" in data else None
@@ -282,16 +277,9 @@ def validate(data: dict[str, Any], where: str) -> Scenario:
     if target is not None and (own_target or mode == "admittance"):
         judged = "its own target model (62)" if own_target else "its [setpoint]"
         raise ScenarioError(f"target: controller.type {kind!r} is judged against {judged}")
-    supervisor = None
-    if "supervisor" in data:
-        supervisor = build_dataclass(SupervisorParams, data["supervisor"], "supervisor")
-        for i, (name, _, _) in enumerate(supervisor.gain_bounds):
-            if name not in entry.compensator.gains:
-                adapted = ", ".join(entry.compensator.gains) or "none"
-                raise ScenarioError(
-                    f"supervisor.gain_bounds[{i}]: {name!r} is not an adapted gain of "
-                    f"{kind} (adapted: {adapted})"
-                )
+    supervisor = (
+        _supervisor(data["supervisor"], kind, "supervisor") if "supervisor" in data else None
+    )
     sweep = None
     if "sweep" in data:
         table = data["sweep"]
@@ -323,11 +311,18 @@ def validate(data: dict[str, Any], where: str) -> Scenario:
         )
     faults = build_dataclass(FaultParams, data.get("faults", {}), "faults")
     _check_faults(faults, duration, dt, supervisor)
-    if data.get("environment", {}).get("friction") and "robot" not in data:
+    environment = data.get("environment", {})
+    if "robot" not in data and environment.get("friction"):
         raise ScenarioError(
             "environment.friction: only the robot simulators model a tangent force "
             "(the one-axis plant and the arm have none)"
         )
+    if "robot" not in data and "misalign" in environment:
+        raise ScenarioError(
+            "environment.misalign: only the robot simulators' surface has a task frame to "
+            "be turned from (the one-axis plant and the arm press along one axis)"
+        )
+    robot = _robot(data, units, supervisor, mode) if "robot" in data else None
     return Scenario(
         name=data.get("name", where),
         description=data.get("description", ""),
@@ -348,23 +343,135 @@ def validate(data: dict[str, Any], where: str) -> Scenario:
         faults=faults,
         sweep=sweep,
         data=data,
-        robot=_robot(data, units, supervisor, mode) if "robot" in data else None,
-        path=_path(data),
+        robot=robot,
+        path=_path(data, robot),
         tool=_tool(data),
+        moment=_moment(data, dt),
     )
 
 
-def _path(data: dict[str, Any]) -> PathParams | None:
-    """A robot scenario's ``[path]`` (robot scenarios only: the simulated plants have
-    their reference's ``s_travel``)."""
-    if "path" not in data:
+def _controller(table: Any, dt: float, where: str) -> tuple[str, Any]:
+    """A ``[controller]`` table's compensator type and its parameters at ``dt``."""
+    controller = dict(table) if isinstance(table, dict) else None
+    if controller is None or "type" not in controller:
+        raise ScenarioError(f"{where}: needs a 'type' (one of " + ", ".join(COMPENSATORS) + ")")
+    kind = controller.pop("type")
+    if kind not in COMPENSATORS:
+        raise ScenarioError(f"{where}.type: unknown {kind!r} (one of {', '.join(COMPENSATORS)})")
+    entry = COMPENSATORS[kind]
+    params = build_dataclass(entry.params, controller, where, fixed={**entry.fixed, "dt": dt})
+    return kind, params
+
+
+def _supervisor(table: Any, kind: str, where: str) -> SupervisorParams:
+    """A ``[supervisor]`` table for a compensator of type ``kind``."""
+    supervisor = build_dataclass(SupervisorParams, table, where)
+    gains = COMPENSATORS[kind].compensator.gains
+    for i, (name, _, _) in enumerate(supervisor.gain_bounds):
+        if name not in gains:
+            adapted = ", ".join(gains) or "none"
+            raise ScenarioError(
+                f"{where}.gain_bounds[{i}]: {name!r} is not an adapted gain of "
+                f"{kind} (adapted: {adapted})"
+            )
+    return supervisor
+
+
+@dataclass(frozen=True)
+class Moment:
+    """A robot scenario's ``[moment]``: the loop of each rotation about a tangent axis that
+    ``robot.selection`` makes ``"force"``. ``M_r`` (N m) is the moment held about it (0:
+    a flat tool lying on the surface); ``controller_type`` and ``controller`` its
+    compensator (``[moment.controller]``: any admittance law of the registry, in N m and
+    rad, at the scenario's period), ``supervisor`` its limits (``[moment.supervisor]``:
+    ``x_f_max`` rad, ``rate_max`` rad/s, ``accel_max`` rad/s^2, ``F_stop`` N m, all
+    finite); ``omega_f`` (rad/s): the measured moments' first-order low-pass (a wrist
+    sensor reads the tool's own inertia as a moment: an integral law closed on that
+    through the stiff arm rings at once; ``inf``: none); ``settle_band`` (N m): a
+    ``[path]`` starts once the filtered moments are within it of ``M_r`` too (the tool
+    lies on the surface before it moves; ``inf``: the force alone decides)."""
+
+    M_r: float
+    omega_f: float
+    settle_band: float
+    controller_type: str
+    controller: Any
+    supervisor: SupervisorParams
+
+
+def _moment(data: dict[str, Any], dt: float) -> Moment | None:
+    """A robot scenario's ``[moment]``: needed when its selection controls a moment (and
+    unused, though validated, where it controls none: ``--set`` may hold the rotations)."""
+    selected = "robot" in data and "force" in data["robot"].get("selection", ())[3:]
+    if "moment" not in data:
+        if selected:
+            raise ScenarioError(
+                "moment: robot.selection controls a moment (rx or ry is 'force'): "
+                "add a [moment] with its controller and supervisor"
+            )
         return None
     if "robot" not in data:
+        raise ScenarioError("moment: only a robot scenario controls moments (robot.selection)")
+    table = data["moment"]
+    if not isinstance(table, dict):
+        raise ScenarioError("moment: expected a table")
+    for key in table:
+        if key not in ("M_r", "omega_f", "settle_band", "controller", "supervisor"):
+            raise ScenarioError(
+                f"moment.{key}: unknown key (allowed: M_r, omega_f, settle_band, controller, "
+                f"supervisor)"
+            )
+    for key in ("controller", "supervisor"):
+        if key not in table:
+            raise ScenarioError(f"moment: missing {key!r}")
+    kind, params = _controller(table["controller"], dt, "moment.controller")
+    if COMPENSATORS[kind].compensator.mode != "admittance":
+        raise ScenarioError(
+            f"moment.controller.type {kind!r} is compliance control: a moment is held by "
+            f"an admittance law (explicit moment control)"
+        )
+    supervisor = _supervisor(table["supervisor"], kind, "moment.supervisor")
+    for name in ("x_f_max", "rate_max", "F_stop"):
+        if not math.isfinite(getattr(supervisor, name)):
+            raise ScenarioError(
+                f"moment.supervisor.{name}: a robot scenario needs a finite limit "
+                f"(angle, rate and moment limits are mandatory on hardware)"
+            )
+    M_r = coerce(table.get("M_r", 0.0), float, "moment.M_r")
+    if not math.isfinite(M_r):
+        raise ScenarioError(f"moment.M_r: must be finite (N m), got {M_r!r}")
+    omega_f = coerce(table.get("omega_f", math.inf), float, "moment.omega_f")
+    if not omega_f > 0.0:
+        raise ScenarioError(f"moment.omega_f: must be > 0 (rad/s; inf: no filter), got {omega_f!r}")
+    settle_band = coerce(table.get("settle_band", math.inf), float, "moment.settle_band")
+    if not settle_band > 0.0:
+        raise ScenarioError(
+            f"moment.settle_band: must be > 0 (N m; inf: the force alone), got {settle_band!r}"
+        )
+    return Moment(M_r, omega_f, settle_band, kind, params, supervisor)
+
+
+def _path(data: dict[str, Any], robot: RobotParams | None) -> PathParams | None:
+    """A robot scenario's ``[path]`` (robot scenarios only: the simulated plants have
+    their reference's ``s_travel``), moving along no axis its selection holds."""
+    if "path" not in data:
+        return None
+    if robot is None:
         raise ScenarioError(
             "path: only a robot scenario moves along a [path] (the simulated plants: "
             "reference.s_travel)"
         )
-    return build_dataclass(PathParams, data["path"], "path")
+    params = build_dataclass(PathParams, data["path"], "path")
+    track = Path.of(params)
+    points = np.array([track.point(s) for s in np.linspace(0.0, track.length, 2001)])
+    for i, axis in enumerate(("x", "y")):
+        off = float(np.max(np.abs(points[:, i])))
+        if robot.mode(axis) == "hold" and off > 1e-9:
+            raise ScenarioError(
+                f"path: moves {off * 1e3:.3g} mm along the task frame's {axis}, which "
+                f"robot.selection holds (make it 'path')"
+            )
+    return params
 
 
 def _tool(data: dict[str, Any]) -> ToolParams | None:
@@ -401,7 +508,16 @@ def _check_faults(faults: FaultParams, duration: float, dt: float, supervisor: A
 
 
 #: What the robot simulators model of a scenario's ``[environment]``.
-ROBOT_SURFACE = ("x_e", "k_en", "c_e", "changes", "friction", "strips", "strip_width")
+ROBOT_SURFACE = (
+    "x_e",
+    "k_en",
+    "c_e",
+    "changes",
+    "friction",
+    "strips",
+    "strip_width",
+    "misalign",
+)
 
 
 def _robot(data: dict[str, Any], units: str, supervisor: Any, mode: str) -> RobotParams:
