@@ -145,6 +145,9 @@ def traces(rng):
     yield t, settle * 0, np.zeros_like(t)
     yield t, ramp, 10 * (1 - np.cos(np.pi * np.minimum(t, 1))) / 2
     yield t, settle * 30, target
+    # a target still rising over the last 10% (6 -> 10 lb), the force on its final value
+    # throughout: not reached (a target not yet at its end is nothing to have reached)
+    yield t, np.full_like(t, 10.0), np.clip(6 + 4 * (t - 1.8) / 0.2, 6, 10)
 
 
 @pytest.mark.parametrize("blocks", ["samples", "random", "whole"])
@@ -169,8 +172,11 @@ def test_streaming_metrics_equal_metrics_on_whole_traces(blocks):
         for name, value in expected.items():
             same = pytest.approx(value, rel=1e-12, abs=1e-12, nan_ok=True)
             assert got[name][j] == same, (j, name)
-    # noise of 0.3 lb is more than the 5% the criterion allows: judged unstable
-    assert got["stable"].tolist() == [True, False, False, False, True, False, True, True, False]
+    # noise of 0.3 lb is more than the 5% the criterion allows: judged unstable; the force
+    # flat under a target still rising is the error's ramp at the end: unsettled too
+    stable = [True, False, False, False, True, False, True, True, False, False]
+    assert got["stable"].tolist() == stable
+    assert not got["reached"][-1]
 
 
 #: A loop whose command is rate-limited amplifies the last digits (XLA fuses a * b + c into

@@ -266,6 +266,8 @@ class Streaming:
             "last_out": np.full(n, -1),
             "steady_sum": zero,
             "steady_dev": zero,
+            "steady_target_min": inf,
+            "steady_target_max": -inf,
             "iae_sum": zero,
             "abs_error": zero,
             "lost": np.zeros(n, dtype=bool),
@@ -305,6 +307,16 @@ class Streaming:
             "steady_sum": acc["steady_sum"] + xp.where(i >= self.steady, error, 0.0),
             "steady_dev": xp.where(
                 i >= self.steady, xp.maximum(acc["steady_dev"], xp.abs(F - T)), acc["steady_dev"]
+            ),
+            "steady_target_min": xp.where(
+                i >= self.steady,
+                xp.minimum(acc["steady_target_min"], target),
+                acc["steady_target_min"],
+            ),
+            "steady_target_max": xp.where(
+                i >= self.steady,
+                xp.maximum(acc["steady_target_max"], target),
+                acc["steady_target_max"],
             ),
             "iae_sum": acc["iae_sum"] + xp.where(i > 0, abs_error + acc["abs_error"], 0.0),
             "abs_error": abs_error,
@@ -347,6 +359,7 @@ class Streaming:
                 "iae": a["iae_sum"] * dt / 2,
             }
         out: dict[str, np.ndarray] = {"stable": finite & ~blown & ~lost & ~moving}
-        out["reached"] = finite & (T > 0) & (a["steady_dev"] <= 0.05 * T)
+        still = a["steady_target_max"] - a["steady_target_min"] <= 0.05 * T  # not a ramp
+        out["reached"] = finite & (T > 0) & still & (a["steady_dev"] <= 0.05 * T)
         out.update({name: np.where(finite, v, np.nan) for name, v in values.items()})
         return out
