@@ -158,3 +158,22 @@ def test_moments_without_a_moment_loop_and_a_misaligned_one_axis_plant_are_refus
         load("wipe-arm", ['robot.selection=["path", "path", "force", "force", "hold", "hold"]'])
     with pytest.raises(ScenarioError, match=r"environment\.misalign: only the robot"):
         load("paper-6.1", ["environment.misalign=[1.0, 0.0]"])
+
+
+def test_compliant_run_says_how_far_the_tool_turned_and_draws_the_moments(tmp_path):
+    """``compliant run`` on wipe-flat-arm prints the tool's turn and the largest moment,
+    and its figure has the moments' panel (four rows of axes)."""
+    import subprocess
+    import sys
+
+    from matplotlib.pyplot import imread
+
+    command = [sys.executable, "-m", "compliant.cli", "run", "wipe-flat-arm"]
+    short = ["--set", "path.waypoints=[[0.0, 0.0], [0.01, 0.0]]", "--out", str(tmp_path)]
+    done = subprocess.run([*command, *short], capture_output=True, text=True)
+    assert done.returncode == 0, done.stdout + done.stderr
+    line = next(x for x in done.stdout.splitlines() if x.startswith("moments:"))
+    turned = [float(v) for v in line.split("(")[1].split(")")[0].split(",")]
+    np.testing.assert_allclose(turned, [3.0, -3.0], atol=0.6)  # within the settle band
+    height, width = imread(tmp_path / "wipe.png").shape[:2]
+    assert height > 1.1 * width  # four panels (three are wider than tall: 0.9)

@@ -575,6 +575,12 @@ def _on_robot(
             f"path: {m['path_done']:.0%} done, force within 10% over {m['force_in_band']:.0%} "
             f"of it, peak {m['F_n_peak']:.3g} N, at most {m['d_lat_max'] * 1e3:.3g} mm off"
         )
+    if "M_t_peak" in result.meta:
+        turn = ", ".join(f"{math.degrees(a):.3g}" for a in result.meta["theta_t_final"])
+        click.echo(
+            f"moments: the tool turned ({turn}) degrees about t1, t2; the largest moment "
+            f"{result.meta['M_t_peak']:.3g} N m"
+        )
     click.echo(f"verdict: {_verdict_line(summary['verdict'])}")
     if not summary["verdict"]["ok"] or result.meta["ending"] != "completed" or not drawn:
         sys.exit(1)  # the one rule of every command: the task not done as asked
