@@ -234,3 +234,16 @@ def test_a_raster_is_wiped_through_its_half_circles_without_a_rest():
     speed = np.diff(s) / scenario.dt
     inside = (s[1:] > 0.001) & (s[1:] < m["path_length_m"] - 0.001)
     assert speed[inside].min() > 0.2 * 0.01 * 0.9  # the feed's floor, never a rest
+
+
+def test_a_path_the_duration_does_not_finish_is_not_completed(tmp_path):
+    """A wipe whose duration runs out before its path's end ends ``incomplete`` (its
+    figures say how far it got) and the command exits 1: a path not done is not done."""
+    _, _, r = wipe("wipe-arm", "duration=3.0")
+    assert r.meta["ending"] == "incomplete" and 0.0 < r.meta["path_done"] < 1.0
+    done = subprocess.run(
+        [*COMPLIANT, "run", "wipe-arm", "--set", "duration=3.0", "--out", str(tmp_path)],
+        capture_output=True,
+        text=True,
+    )
+    assert done.returncode == 1 and "(incomplete)" in done.stdout

@@ -111,8 +111,10 @@ def run_robot(
     (``F``, the normal force); on every run ``M_t1``, ``M_t2`` (N m: the measured moments
     about the tangent axes, tared) and ``theta_t1``, ``theta_t2`` (rad: the tool's turn
     about them from the start). ``meta`` holds the faults, the timing (the robot's clock
-    and the wall clock), how the run ended and, on a path, ``path_done``,
-    ``force_in_band``, ``F_n_peak`` and ``d_lat_max`` (:meth:`_Walk.figures`).
+    and the wall clock), how the run ended (``ending``: ``completed``, ``fault``,
+    ``interrupted``, or ``incomplete``: a path whose end the duration did not reach) and,
+    on a path, ``path_done``, ``force_in_band``, ``F_n_peak`` and ``d_lat_max``
+    (:meth:`_Walk.figures`).
     """
     task = scenario.robot
     if stage.supervisor is None:
@@ -257,6 +259,8 @@ def run_robot(
         result.meta.update(walk.figures(result.columns, scenario.setpoint))
         if stage.faults and ending == "completed":
             ending = result.meta["ending"] = "fault"  # the path was stopped: not done
+        elif ending == "completed" and not walk.motion.done:
+            result.meta["ending"] = "incomplete"  # the duration ran out before its end
     return result
 
 
