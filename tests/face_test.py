@@ -144,7 +144,11 @@ def test_held_rotations_leave_the_tool_on_its_edge():
         (["moment.supervisor.F_stop=inf"], "moment.supervisor.F_stop"),
         (["moment.omega_f=0.0"], "moment.omega_f"),
         (["moment.k_i=1.0"], "moment.k_i: unknown key"),
-        (["environment.misalign=[90.0, 0.0]"], "misalign must be two angles"),
+        (["environment.misalign=[90.0, 0.0]"], "turns the plane by 90 degrees"),
+        (["environment.misalign=[89.0, 89.0]"], "turns the plane by 126 degrees"),
+        (["moment.supervisor.contact_force=0.005"], "moment.supervisor.contact_force"),
+        (["moment.supervisor.tare_samples=100"], "moment.supervisor.tare_samples"),
+        (['moment.controller={type="lag"}'], "compliance control"),
     ],
 )
 def test_a_selection_the_contact_cannot_serve_is_refused_in_one_line(sets, message):
@@ -177,3 +181,12 @@ def test_compliant_run_says_how_far_the_tool_turned_and_draws_the_moments(tmp_pa
     np.testing.assert_allclose(turned, [3.0, -3.0], atol=0.6)  # within the settle band
     height, width = imread(tmp_path / "wipe.png").shape[:2]
     assert height > 1.1 * width  # four panels (three are wider than tall: 0.9)
+
+
+def test_a_simulator_refuses_moments_its_point_tool_cannot_give():
+    """A moment selected on the simulators' point tool (radius 0) is refused in one line
+    before anything runs: the wrist would only read the tool's own inertia."""
+    from compliant.robot.arm_robot import ArmRobot
+
+    with pytest.raises(ValueError, match=r"tool\.radius: the simulators' tool is a point"):
+        ArmRobot(load("wipe-flat-arm", ["tool.radius=0.0"]))

@@ -104,10 +104,15 @@ class SurfaceParams:
                     f"SurfaceParams.changes[{i}] must be (t, k_en > 0), got {change!r}"
                 )
         turn = self.misalign
-        if len(turn) != 2 or not all(isinstance(a, float) and abs(a) < 90.0 for a in turn):
+        if len(turn) != 2 or not all(isinstance(a, float) and math.isfinite(a) for a in turn):
             raise ValueError(
-                f"SurfaceParams.misalign must be two angles in degrees, each within 90 "
-                f"(about the task frame's t1, t2), got {turn!r}"
+                f"SurfaceParams.misalign must be two angles in degrees (about the task "
+                f"frame's t1, t2), got {turn!r}"
+            )
+        if not math.hypot(*turn) < 90.0:
+            raise ValueError(
+                f"SurfaceParams.misalign turns the plane by {math.hypot(*turn):.3g} degrees in "
+                f"all: at 90 or more it no longer faces the tool, got {turn!r}"
             )
         for i, window in enumerate(self.absent):
             if len(window) != 2 or not window[0] <= window[1]:

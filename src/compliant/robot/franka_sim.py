@@ -53,6 +53,7 @@ from scipy.spatial.transform import Rotation
 from .._numeric import cross3
 from ..models.environment import strips_at
 from ..models.face import Face
+from .params import require_face
 from .realtime import paced
 
 __all__ = ["HOST", "TCP_OFFSET", "serve"]
@@ -237,6 +238,7 @@ def serve(
     from franky_sim import SimulationServer
     from franky_sim.mujoco_simulator import MujocoSimulator
 
+    require_face(scenario)
     _loopback_udp()
     surface = Surface(scenario)
     with MujocoSimulator() as sim:

@@ -52,6 +52,7 @@ from typing import Any, Protocol
 
 import numpy as np
 
+from .._numeric import cross3
 from ..control.stage import ControlStage
 from ..sim.loop import run_info
 from ..sim.result import Result
@@ -134,8 +135,13 @@ def run_robot(
     stage.reset()
     gc.collect()
     gc.freeze()  # what exists now is never traversed again: no 50 ms pause in the loop
-    first = robot.start()
+    try:
+        first = robot.start()
+    except BaseException:
+        gc.unfreeze()
+        raise
     origin = first.pose.copy()
+    turns.begin(origin[:3, :3])
     p0 = float(d @ origin[:3, 3])  # the start, along the normal
     bias = np.zeros(6)  # the sensor's bias, tool frame (N, N m)
     contact, x_cmd, retract_from = math.nan, 0.0, 0.0  # x_cmd: from the start
@@ -246,7 +252,8 @@ def run_robot(
         faults.append(_fault(stepped[min(f.sample, len(stepped) - 1)], f.kind, f.detail))
     for axis, f in turns.faults:
         t_f = stepped[min(f.sample, len(stepped) - 1)]
-        faults.append(_fault(t_f, f.kind, f"about the task frame's {axis}: {f.detail}"))
+        detail = f.detail.replace("|F|", "|M|")  # the supervisor's words are a force's
+        faults.append(_fault(t_f, f.kind, f"about the task frame's {axis}: {detail}"))
     tare = float(d @ origin[:3, :3] @ bias[:3])  # along the normal, at the start
     result = _result(rows, logged, stage, faults, ending, contact, tare, task.late_period)
     if walk is None:  # a press: no path columns
@@ -348,7 +355,8 @@ class _Turns:
         self.turned = matrix_rotvec  # the rotation vector of a turn (rad)
         self.tangents = task.frame[:, :2]
         self.normal = task.frame[:, 2]
-        self._plane = (np.zeros(2), self.tangents, task.frame)  # the last turn, its plane
+        self.axis = self.normal  # the tool's axis at the start (base frame): begin()
+        self._plane = (np.full(2, np.nan), self.tangents, task.frame)  # last turn, plane
         self.axes = task.moments  # 0: about t1, 1: about t2
         self.stages: list[ControlStage] = []
         if m is not None:
@@ -362,6 +370,10 @@ class _Turns:
         self.M_f = np.zeros(2)  # the filtered moments (N m)
         self.settle_band = math.inf if m is None else m.settle_band
         self.theta_c = np.zeros(2)  # rad about t1, t2 from the start orientation
+
+    def begin(self, R0: np.ndarray) -> None:
+        """The tool's orientation at the start (base frame): its z is the face's normal."""
+        self.axis = R0[:, 2] if R0[:, 2] @ self.normal >= 0.0 else -R0[:, 2]
 
     def step(self, M: np.ndarray | None, theta: np.ndarray) -> None:
         """One sample of each moment's stage: ``M`` the measured moments about t1, t2
@@ -397,10 +409,21 @@ class _Turns:
 
     def plane(self) -> np.ndarray:
         """The tangent plane the path moves in (columns t1, t2, base frame): the task
-        frame's, turned as the tool is (the surface its face found lies there)."""
+        frame's turned by the least turn that takes its normal onto the tool's commanded
+        axis (the surface its face found lies across it; the tool may start at any
+        angle to the task frame: only where it points now counts)."""
         if not np.array_equal(self._plane[0], self.theta_c):
             turn = self.rotation()
-            tangents = self.tangents if turn is None else turn @ self.tangents
+            tangents = self.tangents
+            if turn is not None:
+                from .ur import rotvec_matrix
+
+                found = turn @ self.axis
+                across = cross3(self.normal, found)
+                sin = float(np.sqrt(across @ across))
+                if sin > 0.0:
+                    angle = math.atan2(sin, float(self.normal @ found))
+                    tangents = rotvec_matrix(across * (angle / sin)) @ self.tangents
             basis = np.column_stack([tangents, self.normal])
             self._plane = (self.theta_c.copy(), tangents, basis)
         return self._plane[1]

@@ -13,7 +13,15 @@ import numpy as np
 
 from .._numeric import check_params
 
-__all__ = ["AXES", "MODES", "NORMALS", "RobotParams", "ToolParams", "named_frame"]
+__all__ = [
+    "AXES",
+    "MODES",
+    "NORMALS",
+    "RobotParams",
+    "ToolParams",
+    "named_frame",
+    "require_face",
+]
 
 #: The base-frame directions a scenario may name as the surface normal, pointing into it.
 NORMALS = {
@@ -197,3 +205,15 @@ class ToolParams:
         c = self.com
         if not (len(c) == 3 and all(isinstance(v, float) and math.isfinite(v) for v in c)):
             raise ValueError(f"ToolParams.com must be three finite numbers (m), got {c!r}")
+
+
+def require_face(scenario: object) -> None:
+    """Refuse to simulate moments that the simulator's tool cannot give: a scenario whose
+    selection controls a moment about a tangent axis on a point tool (``[tool] radius``
+    0, or no ``[tool]``) would steer on the wrist's noise."""
+    robot, tool = getattr(scenario, "robot", None), getattr(scenario, "tool", None)
+    if robot is not None and robot.moments and (tool is None or tool.radius <= 0.0):
+        raise ValueError(
+            "tool.radius: the simulators' tool is a point (no moment about the tangent "
+            "axes), and robot.selection controls a moment: give the tool a flat face"
+        )

@@ -58,6 +58,7 @@ from ..arm import IN, LBF, Arm, ArmParams
 from ..models import FreeSpace, ServoAxis, ServoAxisParams, Surface, SurfaceParams
 from ..models.face import Face
 from . import rtde
+from .params import require_face
 from .realtime import paced
 from .ur import matrix_rotvec, rotvec_matrix
 
@@ -164,6 +165,7 @@ class URSim:
         freeze_wrench_after: float = math.inf,
         period: float | None = None,
     ) -> None:
+        require_face(scenario)
         env = scenario.surface
         params = SurfaceParams(
             x_e=float(env.x_e),

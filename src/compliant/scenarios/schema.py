@@ -384,10 +384,12 @@ class Moment:
     a flat tool lying on the surface); ``controller_type`` and ``controller`` its
     compensator (``[moment.controller]``: any admittance law of the registry, in N m and
     rad, at the scenario's period), ``supervisor`` its limits (``[moment.supervisor]``:
-    ``x_f_max`` rad, ``rate_max`` rad/s, ``accel_max`` rad/s^2, ``F_stop`` N m, all
-    finite); ``omega_f`` (rad/s): the measured moments' first-order low-pass (a wrist
-    sensor reads the tool's own inertia as a moment: an integral law closed on that
-    through the stiff arm rings at once; ``inf``: none); ``settle_band`` (N m): a
+    ``x_f_max`` rad, ``rate_max`` rad/s, ``F_stop`` N m, finite; ``accel_max`` rad/s^2;
+    no ``contact_force`` or ``tare_samples``: the force phase and the robot loop's tare
+    are the normal's; the force stop judges the low-passed moment); ``omega_f`` (rad/s):
+    the measured moments' first-order low-pass (a wrist sensor reads the tool's own
+    inertia as a moment: an integral law closed on that through the stiff arm rings at
+    once; ``inf``: none); ``settle_band`` (N m): a
     ``[path]`` starts once the filtered moments are within it of ``M_r`` too (the tool
     lies on the surface before it moves; ``inf``: the force alone decides)."""
 
@@ -424,13 +426,21 @@ def _moment(data: dict[str, Any], dt: float) -> Moment | None:
     for key in ("controller", "supervisor"):
         if key not in table:
             raise ScenarioError(f"moment: missing {key!r}")
-    kind, params = _controller(table["controller"], dt, "moment.controller")
-    if COMPENSATORS[kind].compensator.mode != "admittance":
+    named = table["controller"].get("type") if isinstance(table["controller"], dict) else None
+    entry = COMPENSATORS.get(named) if isinstance(named, str) else None
+    if entry is not None and entry.compensator.mode != "admittance":
         raise ScenarioError(
-            f"moment.controller.type {kind!r} is compliance control: a moment is held by "
+            f"moment.controller.type {named!r} is compliance control: a moment is held by "
             f"an admittance law (explicit moment control)"
         )
+    kind, params = _controller(table["controller"], dt, "moment.controller")
     supervisor = _supervisor(table["supervisor"], kind, "moment.supervisor")
+    for name, off in (("contact_force", 0.0), ("tare_samples", 0)):
+        if getattr(supervisor, name) != off:
+            raise ScenarioError(
+                f"moment.supervisor.{name}: the moment loop has none (the robot loop tares "
+                f"the moments with the force, and the normal's supervisor judges contact)"
+            )
     for name in ("x_f_max", "rate_max", "F_stop"):
         if not math.isfinite(getattr(supervisor, name)):
             raise ScenarioError(
