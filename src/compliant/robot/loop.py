@@ -30,7 +30,9 @@ made ``"force"``, turn under that axis's own supervised compensator (the scenari
 removed) holds ``M_r``: ``theta_c = theta_f`` (rad) from the start orientation, about the
 task frame's axis, measured the same way (a flat tool on a surface it is not square to
 turns until it lies on it; the force phase only, held from the approach and through the
-retraction). A fault on any axis ends the task as the normal's does. The watchdog:
+retraction); the path then moves in the plane the tool found (the task frame's turned
+by the least turn onto the tool's axis) and the force loop counts its penetration from
+it. A fault on any axis ends the task as the normal's does. The watchdog:
 a wrench bit-identical for ``stale_samples`` samples is stale (each such sample reaches
 the supervisor as dropped, which faults after its ``max_dropped``); a gap between two
 samples beyond ``max_gap``, or a lost connection, is a fault that ends the task holding
@@ -349,10 +351,11 @@ class _Turns:
 
     def __init__(self, scenario: Any) -> None:
         from ..control.registry import COMPENSATORS
-        from .ur import matrix_rotvec
+        from .ur import matrix_rotvec, rotvec_matrix  # (.ur imports this module)
 
         task, m = scenario.robot, scenario.moment
         self.turned = matrix_rotvec  # the rotation vector of a turn (rad)
+        self._turn = rotvec_matrix  # and back
         self.tangents = task.frame[:, :2]
         self.normal = task.frame[:, 2]
         self.axis = self.normal  # the tool's axis at the start (base frame): begin()
@@ -403,9 +406,7 @@ class _Turns:
         """The commanded turn from the start orientation (base frame), None if none."""
         if not self.stages:
             return None
-        from .ur import rotvec_matrix
-
-        return rotvec_matrix(self.tangents @ self.theta_c)
+        return self._turn(self.tangents @ self.theta_c)
 
     def plane(self) -> np.ndarray:
         """The tangent plane the path moves in (columns t1, t2, base frame): the task
@@ -416,14 +417,12 @@ class _Turns:
             turn = self.rotation()
             tangents = self.tangents
             if turn is not None:
-                from .ur import rotvec_matrix
-
                 found = turn @ self.axis
                 across = cross3(self.normal, found)
                 sin = float(np.sqrt(across @ across))
                 if sin > 0.0:
                     angle = math.atan2(sin, float(self.normal @ found))
-                    tangents = rotvec_matrix(across * (angle / sin)) @ self.tangents
+                    tangents = self._turn(across * (angle / sin)) @ self.tangents
             basis = np.column_stack([tangents, self.normal])
             self._plane = (self.theta_c.copy(), tangents, basis)
         return self._plane[1]
