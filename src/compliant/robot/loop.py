@@ -382,6 +382,8 @@ class _Turns:
         """One sample of each moment's stage: ``M`` the measured moments about t1, t2
         (N m; None: no fresh reading), low-passed at ``omega_f``; ``theta`` the tool's turn
         about them (rad)."""
+        if not self.stages:
+            return
         if M is not None:
             self.M_f += self.blend * (M - self.M_f)
         for i, stage in zip(self.axes, self.stages, strict=True):
@@ -393,6 +395,8 @@ class _Turns:
     def settled(self) -> bool:
         """Whether the moments are within ``moment.settle_band`` of ``M_r`` (filtered; a
         path starts only then: the tool lies on the surface before it moves)."""
+        if not self.stages:
+            return True
         error = np.abs(self.M_f - self.M_r)[list(self.axes)]
         return bool(np.all(error <= self.settle_band))
 

@@ -441,12 +441,7 @@ def _moment(data: dict[str, Any], dt: float) -> Moment | None:
                 f"moment.supervisor.{name}: the moment loop has none (the robot loop tares "
                 f"the moments with the force, and the normal's supervisor judges contact)"
             )
-    for name in ("x_f_max", "rate_max", "F_stop"):
-        if not math.isfinite(getattr(supervisor, name)):
-            raise ScenarioError(
-                f"moment.supervisor.{name}: a robot scenario needs a finite limit "
-                f"(angle, rate and moment limits are mandatory on hardware)"
-            )
+    _require_limits(supervisor, "moment.supervisor", "angle, rate and moment")
     M_r = coerce(table.get("M_r", 0.0), float, "moment.M_r")
     if not math.isfinite(M_r):
         raise ScenarioError(f"moment.M_r: must be finite (N m), got {M_r!r}")
@@ -530,6 +525,17 @@ ROBOT_SURFACE = (
 )
 
 
+def _require_limits(supervisor: SupervisorParams, where: str, what: str) -> None:
+    """A robot's supervisor (``where``) with finite ``x_f_max``, ``rate_max`` and
+    ``F_stop`` (``what`` they limit, for the message)."""
+    for name in ("x_f_max", "rate_max", "F_stop"):
+        if not math.isfinite(getattr(supervisor, name)):
+            raise ScenarioError(
+                f"{where}.{name}: a robot scenario needs a finite limit ({what} limits "
+                f"are mandatory on hardware)"
+            )
+
+
 def _robot(data: dict[str, Any], units: str, supervisor: Any, mode: str) -> RobotParams:
     """A robot scenario's ``[robot]``: in SI, supervised with finite limits, admittance."""
     if not units.startswith("m, s"):
@@ -539,12 +545,7 @@ def _robot(data: dict[str, Any], units: str, supervisor: Any, mode: str) -> Robo
         )
     if supervisor is None:
         raise ScenarioError("supervisor: a robot scenario needs a [supervisor] with limits")
-    for name in ("x_f_max", "rate_max", "F_stop"):
-        if not math.isfinite(getattr(supervisor, name)):
-            raise ScenarioError(
-                f"supervisor.{name}: a robot scenario needs a finite limit (force, "
-                f"displacement and rate limits are mandatory on hardware)"
-            )
+    _require_limits(supervisor, "supervisor", "force, displacement and rate")
     if "sweep" in data or "proximity" in data or "faults" in data:
         raise ScenarioError("robot: a robot scenario takes no [sweep], [proximity] or [faults]")
     unmodelled = sorted(set(data.get("environment", {})) - set(ROBOT_SURFACE))
