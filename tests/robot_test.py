@@ -345,3 +345,72 @@ def test_the_tools_load_is_identified_on_the_simulated_franka_and_removed(tmp_pa
     said = re.search(r"tare: ([0-9.]+) N on the sensor at rest", refused.stdout)
     assert refused.returncode == 1 and said, refused.stdout
     assert float(said.group(1)) == pytest.approx(9.81, abs=0.2)  # franky-sim's arm sags
+
+
+def _impact(out, null_space):
+    sim = Simulator(scenario="franka-impact")
+    try:
+        return robot(out, "--set", f'robot.null_space="{null_space}"', scenario="franka-impact")
+    finally:
+        sim.stop()
+
+
+@needs_sim
+def test_the_elbow_of_least_mass_lowers_the_first_contact_peak_on_the_simulated_franka(tmp_path):
+    """franka-impact: the same tool pose and approach onto 1e5 N/m, the elbow as the arm
+    stands or swivelled first (joint position control, the tool held) to the least
+    effective mass along the normal by the robot's own model (libfranka's, 5.2 -> 4.15 kg).
+    In franky-sim's dynamics (its own inertias, the motors' included) the first-contact peak
+    falls as that measure predicts, and by at least the sqrt(m_n) of (R3) on a stiff
+    surface: 48.3 -> 38.5 N measured."""
+    runs = {}
+    for null_space in ("posture", "min-impact"):
+        out = tmp_path / null_space
+        done = _impact(out, null_space)
+        assert done.returncode == 0, done.stdout + done.stderr
+        runs[null_space] = read(out)
+    for data, summary in runs.values():
+        assert summary["ending"] == "completed" and summary["faults"] == []
+        assert summary["verdict"]["stable"] is True and summary["verdict"]["reached"] is True
+        assert data.x[data.phase == 2].iloc[0] == pytest.approx(0.01, abs=5e-4)  # contact
+    light = runs["min-impact"][1]
+    assert "swivel_rad" not in runs["posture"][1]
+    assert light["swivel_rad"] > 1.0 and light["swivel_tool_moved_m"] < 1e-3
+    assert light["swivel_tool_turned_rad"] < 0.01
+    predicted = (light["effective_mass"] / light["effective_mass_start"]) ** 0.5
+    assert predicted < 0.95  # the robot's model: 0.89
+    ratio = light["F_contact_peak"] / runs["posture"][1]["F_contact_peak"]
+    assert ratio < predicted + 0.02  # 0.80
+    assert f"first contact peak {light['F_contact_peak']:.3g} N" in done.stdout
+
+
+@needs_sim
+def test_the_elbow_is_planned_not_moved_in_a_dry_run_and_a_robot_elsewhere_is_refused(
+    tmp_path,
+):
+    sim = Simulator(scenario="franka-impact")
+    try:
+        dry = robot(
+            tmp_path / "dry",
+            "--dry-run",
+            "--set",
+            'robot.null_space="min-impact"',
+            scenario="franka-impact",
+        )
+        elsewhere = robot(
+            tmp_path / "off",
+            "--set",
+            "robot.start_joints=[1.41, 0.5, -1.197, -2.556, 0.737, 2.591, -0.517]",
+            scenario="franka-impact",
+        )
+    finally:
+        sim.stop()
+    data, summary = read(tmp_path / "dry")
+    assert dry.returncode == 1 and "elbow: swivelled" in dry.stdout  # no contact: not sent
+    assert summary["swivel_rad"] > 1.0 and "swivel_tool_moved_m" not in summary
+    assert summary["effective_mass"] < summary["effective_mass_start"]
+    assert np.ptp(data.x) < 1e-4  # nothing moved
+    assert elsewhere.returncode == 2
+    assert elsewhere.stderr.startswith("error: robot.start_joints: the robot stands at (")
+    assert "joint 2 0.111 rad from the task's" in elsewhere.stderr
+    assert not (tmp_path / "off" / "summary.json").exists()

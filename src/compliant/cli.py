@@ -509,7 +509,7 @@ def _on_robot(
     the exit status."""
     from .control import ControlStage
     from .report.outputs import claim, write_atomic, write_json
-    from .robot.loop import run_robot
+    from .robot.loop import RobotError, run_robot
     from .scenarios import build_compensator
     from .sim import Result
 
@@ -529,7 +529,11 @@ def _on_robot(
         if stream is not None:
             stream(row)
 
-    result = run_robot(loaded, robot, stage, observer=observe)
+    try:
+        result = run_robot(loaded, robot, stage, observer=observe)
+    except RobotError as exc:  # before the task's first sample: nothing to keep
+        click.echo(f"error: the robot failed before the task began: {exc}", err=True)
+        sys.exit(1)
     if stream is not None:
         stream.close(result.meta["faults"])
     write_atomic(folder / "timeseries.csv", result.to_csv)
@@ -575,6 +579,14 @@ def _on_robot(
             f"path: {m['path_done']:.0%} done, force within 10% over {m['force_in_band']:.0%} "
             f"of it, peak {m['F_n_peak']:.3g} N, at most {m['d_lat_max'] * 1e3:.3g} mm off"
         )
+    if "swivel_rad" in result.meta:
+        m = result.meta
+        peak = m["F_contact_peak"]
+        click.echo(
+            f"elbow: swivelled {m['swivel_rad']:.3g} rad before the task, the effective mass "
+            f"along the normal {m['effective_mass_start']:.3g} -> {m['effective_mass']:.3g} kg "
+            f"(the robot's model)" + ("" if peak is None else f"; first contact peak {peak:.3g} N")
+        )
     if "M_t_peak" in result.meta:
         turn = ", ".join(f"{math.degrees(a):.3g}" for a in result.meta["theta_t_final"])
         click.echo(
@@ -589,6 +601,13 @@ def _on_robot(
 def _robot(kind: str, host: str, realtime: str, dry_run: bool, scenario: Any) -> Any:
     """The robot interface of ``kind`` at ``host`` (its extra, or a one-line refusal)."""
     dt = scenario.dt
+    task = scenario.robot
+    if kind != "franka" and (task.null_space != "posture" or task.start_joints):
+        field = "null_space" if task.null_space != "posture" else "start_joints"
+        raise ValueError(
+            f"robot.{field}: only the Franka's elbow is planned and checked here (the UR "
+            f"has six joints and no null space; the arm model's is [arm] null_space)"
+        )
     try:
         if kind == "arm":
             if dry_run:
@@ -599,7 +618,7 @@ def _robot(kind: str, host: str, realtime: str, dry_run: bool, scenario: Any) ->
         if kind == "franka":
             from .robot.franka import Franka
 
-            return Franka(host, realtime=realtime, dry_run=dry_run)
+            return Franka(host, realtime=realtime, dry_run=dry_run, task=task)
         from .robot.ur import UR
 
         return UR(host, frequency=1.0 / dt, dry_run=dry_run)

@@ -43,7 +43,7 @@ import math
 import mujoco
 import numpy as np
 
-__all__ = ["NULL_SPACE_WEIGHTS", "NullSpaceTask", "null_weights"]
+__all__ = ["NULL_SPACE_WEIGHTS", "NullSpaceTask", "null_weights", "room"]
 
 #: The null-space tasks by name: the weights ``(w_p, w_i, w_f)`` of (R2).
 NULL_SPACE_WEIGHTS = {
@@ -161,17 +161,17 @@ class NullSpaceTask:
         curvature = (ahead - 2.0 * here + behind) / STEP**2 + self.w_p
         newton = slope / curvature if curvature > 0 else math.copysign(MAX_STEP, slope)
         step = -min(max(newton, -MAX_STEP), MAX_STEP) * v
-        return step * self._room(q, step)
+        return step * room(q, step, self.lower, self.upper)
 
-    def _room(self, q: np.ndarray, step: np.ndarray) -> float:
-        """The fraction (0 to 1) of ``step`` that keeps every joint ``LIMIT_MARGIN`` inside
-        its limits, or moving back toward them."""
-        upper = self.upper - LIMIT_MARGIN - q
-        lower = self.lower + LIMIT_MARGIN - q
-        fraction = 1.0
-        for d, up, low in zip(step.tolist(), upper.tolist(), lower.tolist(), strict=True):
-            if d > 0.0 and d > up:
-                fraction = min(fraction, max(up, 0.0) / d)
-            elif d < 0.0 and d < low:
-                fraction = min(fraction, max(low / d, 0.0))
-        return fraction
+
+def room(q: np.ndarray, step: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> float:
+    """The fraction (0 to 1) of ``step`` from ``q`` that keeps every joint ``LIMIT_MARGIN``
+    inside its limits ``lower`` and ``upper`` (rad), or moving back toward them."""
+    up, low = upper - LIMIT_MARGIN - q, lower + LIMIT_MARGIN - q
+    fraction = 1.0
+    for d, u, lo in zip(step.tolist(), up.tolist(), low.tolist(), strict=True):
+        if d > 0.0 and d > u:
+            fraction = min(fraction, max(u, 0.0) / d)
+        elif d < 0.0 and d < lo:
+            fraction = min(fraction, max(lo / d, 0.0))
+    return fraction

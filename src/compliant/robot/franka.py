@@ -7,6 +7,11 @@ period from that period's measurement, and ``pylibfranka`` gives exactly that, a
 it does not command. The external wrench is libfranka's estimate ``O_F_ext_hat_K``
 (base frame, at the stiffness frame), reported as the force the tool applies.
 
+Before the Cartesian motion starts, the robot's joints are checked against the task's
+``robot.start_joints``, and with ``robot.null_space = "min-impact"`` the elbow swivels to
+the least effective mass along the normal by joint position control, the tool held
+(:mod:`compliant.robot.elbow`); ``meta`` says what it found and did.
+
 The two libraries must not share a process (both register libfranka's types).
 """
 
@@ -18,12 +23,16 @@ from typing import Any
 
 import numpy as np
 
+from .elbow import Swivel, franka_model, plan
 from .loop import RobotError, Sample
+from .params import RobotParams
 from .reach import require_answer
 
 __all__ = ["FRANKA_PORT", "Franka", "hello"]
 
 FRANKA_PORT = 1337  # libfranka's command port
+JOINTS = 7
+START_TOLERANCE = 0.05  # rad: how far from robot.start_joints a joint may stand
 
 
 def hello(sock: socket.socket) -> bytes:
@@ -52,16 +61,31 @@ class Franka:
     ``realtime``: ``"enforce"`` (libfranka refuses a kernel without real-time
     capabilities, as it should on hardware) or ``"ignore"`` (for the simulator).
     ``dry_run``: read the robot every period and compute, but never start a motion: the
-    commands are only recorded (``commands``).
+    commands are only recorded (``commands``; the elbow's swivel is planned, not moved).
+    ``task``: the scenario's robot (its start joints, null space and normal).
     """
 
     period = 0.001
 
-    def __init__(self, host: str, *, realtime: str = "enforce", dry_run: bool = False) -> None:
+    def __init__(
+        self,
+        host: str,
+        *,
+        realtime: str = "enforce",
+        dry_run: bool = False,
+        task: RobotParams | None = None,
+    ) -> None:
         import pylibfranka as plf
 
+        if task is not None and task.start_joints and len(task.start_joints) != JOINTS:
+            raise ValueError(
+                f"robot.start_joints: a Franka has {JOINTS} joints, got "
+                f"{len(task.start_joints)} angles"
+            )
         self._plf = plf
         self.host, self.dry_run = host, dry_run
+        self.task = task
+        self.meta: dict[str, Any] = {}
         config = plf.RealtimeConfig.kIgnore if realtime == "ignore" else plf.RealtimeConfig.kEnforce
         require_answer(host, FRANKA_PORT, hello, REPLY)
         try:
@@ -79,6 +103,15 @@ class Franka:
     def start(self) -> Sample:
         plf = self._plf
         try:
+            state = self._robot.read_once()
+        except Exception as exc:
+            raise RobotError(f"reading the robot: {exc}") from None
+        task = self.task
+        if task is not None:
+            _require_start(task, np.array(state.q))
+            if task.null_space == "min-impact":
+                self._swivel(state, task.direction)
+        try:
             if self.dry_run:
                 return self._sample(self._robot.read_once())
             self._control = self._robot.start_cartesian_pose_control(
@@ -90,6 +123,56 @@ class Franka:
         sample = self._sample(state)
         self._last = sample.pose
         return sample
+
+    def _swivel(self, state: Any, normal: np.ndarray) -> None:
+        """Plan the elbow's swivel on the robot's model and move it (module docstring)."""
+        try:
+            mass, jacobian = franka_model(self._robot.load_model(), state)
+        except Exception as exc:
+            raise RobotError(f"loading the robot's model: {exc}") from None
+        q0 = np.array(state.q)
+        path, masses = plan(mass, jacobian, q0, normal)
+        if not np.isfinite(masses[0]):
+            raise ValueError(
+                "robot.null_space: the arm stands singular along the normal (the tool cannot "
+                "move along it): start from another pose"
+            )
+        swivel = Swivel(path)
+        self.meta = {
+            "null_space": "min-impact",
+            "effective_mass_start": float(masses[0]),
+            "effective_mass": float(masses[-1]),
+            "swivel_rad": float(swivel.s[-1]),
+            "swivel_joints": path[-1].tolist(),
+        }
+        if self.dry_run or len(path) < 2:
+            return
+        plf = self._plf
+        control, q, before = None, q0, self._sample(state).pose
+        try:
+            control = self._robot.start_joint_position_control(plf.ControllerMode.JointImpedance)
+            now, period = control.readOnce()
+            t = period.to_sec()
+            while t < swivel.duration:
+                q = swivel.at(t)
+                control.writeOnce(plf.JointPositions(q.tolist()))
+                now, period = control.readOnce()
+                t += period.to_sec()
+            hold = plf.JointPositions(swivel.at(swivel.duration).tolist())
+            hold.motion_finished = True
+            control.writeOnce(hold)
+        except KeyboardInterrupt:
+            if control is not None:  # the last command, held
+                hold = plf.JointPositions(q.tolist())
+                hold.motion_finished = True
+                control.writeOnce(hold)
+            raise
+        except Exception as exc:
+            raise RobotError(f"moving the elbow: {exc}") from None
+        after = self._sample(now).pose
+        turn = np.clip((np.trace(before[:3, :3].T @ after[:3, :3]) - 1.0) / 2.0, -1.0, 1.0)
+        self.meta["swivel_tool_moved_m"] = float(np.linalg.norm(after[:3, 3] - before[:3, 3]))
+        self.meta["swivel_tool_turned_rad"] = float(np.arccos(turn))
 
     def read(self) -> Sample:
         try:
@@ -122,3 +205,17 @@ class Franka:
             control.writeOnce(hold)
         except Exception:  # the connection is gone: the robot's own reflexes hold it
             pass
+
+
+def _require_start(task: RobotParams, q: np.ndarray) -> None:
+    """Refuse a robot standing more than ``START_TOLERANCE`` from ``task.start_joints``."""
+    if not task.start_joints:
+        return
+    off = np.abs(q - np.array(task.start_joints))
+    if off.max() > START_TOLERANCE:
+        joint = int(np.argmax(off))
+        stands = ", ".join(f"{a:.3f}" for a in q)
+        raise ValueError(
+            f"robot.start_joints: the robot stands at ({stands}) rad, joint {joint + 1} "
+            f"{off[joint]:.3f} rad from the task's: move it there first"
+        )

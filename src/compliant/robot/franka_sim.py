@@ -2,7 +2,7 @@
 surface, served on 127.0.0.1 (``compliant robot-sim franka SCENARIO``).
 
 ``franky-sim`` (a MuJoCo FR3 behind libfranka's network protocol) is used as shipped,
-with four changes, each made by subclassing or wrapping, none by editing it:
+with five changes, each made by subclassing or wrapping, none by editing it:
 
 - **the surface**: a plane across the scenario's normal (the task frame's z, tilted as
   the scenario says), ``environment.x_e`` (m) beyond the tool's start pose, pushing on
@@ -32,6 +32,8 @@ with four changes, each made by subclassing or wrapping, none by editing it:
 - **the pose**: franky-sim 1.0.4 reports the commanded pose as ``O_T_EE`` (its forward
   kinematics returns a reference that the next call overwrites); it is copied here, so
   ``O_T_EE`` is the measured pose;
+- **the start**: the arm stands at ``robot.start_joints`` if given (franky-sim's own start
+  pose if not);
 - **loopback only**: its UDP socket is bound to 127.0.0.1 (as shipped, to all
   interfaces); its TCP ports (1337 robot, 1338 gripper) are bound to 127.0.0.1.
 
@@ -53,6 +55,7 @@ from scipy.spatial.transform import Rotation
 from .._numeric import cross3
 from ..models.environment import strips_at
 from ..models.face import Face
+from .elbow import LOWER, UPPER
 from .params import require_face
 from .realtime import paced
 
@@ -241,8 +244,17 @@ def serve(
     require_face(scenario)
     _loopback_udp()
     surface = Surface(scenario)
+    joints = scenario.robot.start_joints
+    if joints and len(joints) != 7:
+        raise ValueError(f"robot.start_joints: a Franka has 7 joints, got {len(joints)} angles")
+    for i, (q, low, high) in enumerate(zip(joints, LOWER, UPPER, strict=False)):
+        if not low <= q <= high:
+            raise ValueError(
+                f"robot.start_joints: joint {i + 1} at {q:g} rad is outside the Franka's "
+                f"limits ({low:g} to {high:g} rad)"
+            )
     with MujocoSimulator() as sim:
-        robot = sim.add_robot()
+        robot = sim.add_robot(**({"initial_q": joints} if joints else {}))
         tool = scenario.tool
         load = Load(sim, tool) if tool is not None and tool.mass > 0.0 else None
         robot.__class__ = _robot_class(type(robot), surface, load)

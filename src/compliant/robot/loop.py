@@ -114,8 +114,10 @@ def run_robot(
     (``F``, the normal force); on every run ``M_t1``, ``M_t2`` (N m: the measured moments
     about the tangent axes, tared) and ``theta_t1``, ``theta_t2`` (rad: the tool's turn
     about them from the start). ``meta`` holds the faults, the timing (the robot's clock
-    and the wall clock), how the run ended (``ending``: ``completed``, ``fault``,
-    ``interrupted``, or ``incomplete``: a path whose end the duration did not reach) and,
+    and the wall clock), ``F_contact_peak`` (N, :func:`_contact_peak`), what the robot did
+    before the task (its ``meta``, if it has one: a Franka's elbow), how the run ended
+    (``ending``: ``completed``, ``fault``, ``interrupted``, or ``incomplete``: a path
+    whose end the duration did not reach) and,
     on a path, ``path_done``, ``force_in_band``, ``F_n_peak`` and ``d_lat_max``
     (:meth:`_Walk.figures`).
     """
@@ -263,6 +265,8 @@ def run_robot(
             del result.columns[name]
     result.meta["units"] = scenario.units
     result.meta["task_frame"] = frame.tolist()  # columns t1, t2, n in the base frame
+    result.meta["F_contact_peak"] = _contact_peak(result.columns)
+    result.meta.update(getattr(robot, "meta", {}))  # what the robot did before the task
     result.meta.update(turns.figures(result.columns))
     if walk is not None:
         result.meta.update(walk.figures(result.columns, scenario.setpoint))
@@ -271,6 +275,18 @@ def run_robot(
         elif ending == "completed" and not walk.motion.done:
             result.meta["ending"] = "incomplete"  # the duration ran out before its end
     return result
+
+
+def _contact_peak(c: dict[str, np.ndarray]) -> float | None:
+    """The force's first peak after contact (N): its largest value from the force phase's
+    start until it first falls below half of the largest so far (the force phase's
+    largest if it never does), or None without a force phase."""
+    F = c["F"][c["phase"] == 2]
+    if not len(F):
+        return None
+    peak = np.maximum.accumulate(F)
+    fallen = np.flatnonzero(0.5 * peak > F)
+    return float(peak[fallen[0]] if len(fallen) else peak[-1])
 
 
 class _Walk:

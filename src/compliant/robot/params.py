@@ -17,11 +17,15 @@ __all__ = [
     "AXES",
     "MODES",
     "NORMALS",
+    "NULL_SPACES",
     "RobotParams",
     "ToolParams",
     "named_frame",
     "require_face",
 ]
+
+#: What a redundant arm's elbow may do for the task (``robot.null_space``).
+NULL_SPACES = ("posture", "min-impact")
 
 #: The base-frame directions a scenario may name as the surface normal, pointing into it.
 NORMALS = {
@@ -97,6 +101,12 @@ class RobotParams:
       ``[controller]`` holds the ``[setpoint]``; about the tangent axes: each its own
       ``[moment]`` compensator holding the moment ``M_r`` about it, so that a flat tool
       turns until it lies on the surface). A path that moves along a held axis is refused.
+    - ``null_space``: what a redundant arm's elbow does for the task: ``"posture"`` (the
+      one it stands at, kept) or ``"min-impact"`` (on a Franka, before the task, swivelled
+      with the tool held to the least effective mass along the normal, by the robot's own
+      model: :mod:`compliant.robot.elbow`); ``start_joints`` (rad): the joint angles the
+      robot must stand at when the task starts (the simulators start there; a robot
+      further than 0.05 rad from them is refused before anything moves), or empty.
     - ``late_period`` (s): a control period longer than this is a deadline miss;
       ``max_gap`` (s): a gap between two samples longer than this is a fault;
       ``stale_samples``: this many samples in a row with a bit-identical wrench is a
@@ -115,6 +125,8 @@ class RobotParams:
     retract: float = 0.03
     retract_speed: float = 0.02
     selection: tuple[str, ...] = ("path", "path", "force", "hold", "hold", "hold")
+    null_space: str = "posture"
+    start_joints: tuple[float, ...] = ()
     late_period: float = 0.002
     max_gap: float = 0.05
     stale_samples: int = 20
@@ -142,6 +154,17 @@ class RobotParams:
                 raise ValueError(
                     f"RobotParams.selection: {axis} may be {allowed}, got {mode!r}{why}"
                 )
+        if self.null_space not in NULL_SPACES:
+            raise ValueError(
+                f"RobotParams.null_space must be {' or '.join(map(repr, NULL_SPACES))}, "
+                f"got {self.null_space!r}"
+            )
+        joints = self.start_joints
+        if not all(isinstance(a, float) and abs(a) <= 2.0 * math.pi for a in joints):
+            raise ValueError(
+                f"RobotParams.start_joints must be joint angles in radians (at most 2 pi), "
+                f"got {joints!r}"
+            )
         g = self.gravity
         if not (len(g) == 3 and all(isinstance(v, float) and math.isfinite(v) for v in g)):
             raise ValueError(f"RobotParams.gravity must be three finite numbers (m/s^2), got {g!r}")

@@ -1,0 +1,163 @@
+"""A Franka's elbow put to work for the force loop: before the task, the swivel to the least
+effective mass along the normal, planned on the robot's own model and moved by joint
+position control with the tool held (``robot.null_space = "min-impact"``).
+
+The tool's first-contact force peak grows with the arm's effective mass along the normal
+(:mod:`compliant.arm.redundancy`, (R1) and (R3): ``u sqrt(k_e m_n)`` on a surface stiffer
+than the servo)::
+
+    m_n(q) = (n' J_v(q) M(q)^-1 J_v(q)' n)^-1                                        (R1)
+
+with ``M`` and the end effector's zero Jacobian ``J`` from libfranka's ``Model`` at the
+joint angles ``q`` (:func:`franka_model`: all a real Franka offers, its rigid bodies
+without the motors' inertia). pylibfranka's ``CartesianPose`` carries no elbow (libfranka's
+C++ command has one), so the elbow cannot ride on the force loop's commands; it is set
+before them, and the Cartesian control started after keeps it.
+
+**The plan** (:func:`plan`) follows the swivel, the null space of the 6 x 7 Jacobian (its
+last right singular vector ``v``, signed to continue the last step), downhill on
+``ln m_n`` (its slope along ``v`` by central differences), in steps of ``STEP`` rad of
+joint-space arc length by the classical Runge-Kutta rule on the unit field ``v``: the
+tool's pose is held to that rule's error, fourth order in the step (no forward
+kinematics needed, which pylibfranka does not expose). It ends at the least ``m_n`` it
+passed (the slope's sign change, within a step), or where a step would take a joint
+within ``LIMIT_MARGIN`` of its limit (libfranka's, of the FR3 and the Panda both), near a
+singularity (no swivel defined), or after ``MAX_SWIVEL`` rad.
+
+**The motion** (:class:`Swivel`): along the planned path at a jerk-limited pace (ruckig,
+rest to rest, within ``SPEED``, ``ACCEL`` and ``JERK`` of arc length: every joint within
+them too, since no joint moves more than the path's length).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+
+from ..arm.redundancy import room
+
+__all__ = ["LOWER", "UPPER", "Swivel", "effective_mass", "franka_model", "plan"]
+
+#: Joint limits (rad) inside both the FR3's and the Panda's (libfranka's documentation).
+LOWER = np.array([-2.7437, -1.7628, -2.8973, -3.0421, -2.8065, 0.5445, -2.8973])
+UPPER = np.array([2.7437, 1.7628, 2.8973, -0.1518, 2.8065, 3.7525, 2.8973])
+#: The plan's step along the swivel (rad of joint-space arc length).
+STEP = 0.01
+#: The longest swivel planned (rad).
+MAX_SWIVEL = 3.0
+#: Below this ratio of the Jacobian's least to largest singular value, no swivel is defined.
+SINGULAR = 1e-3
+#: The central difference's step along the swivel (rad).
+DIFF = 1e-4
+#: The motion's limits along the path: rad/s, rad/s^2, rad/s^3.
+SPEED, ACCEL, JERK = 0.4, 1.0, 5.0
+
+Model = Callable[[np.ndarray], np.ndarray]
+
+
+def effective_mass(M: np.ndarray, J: np.ndarray, normal: np.ndarray) -> float:
+    """(R1): the effective mass (kg) along the unit ``normal`` of the joint inertia ``M``
+    (7 x 7) seen through the Jacobian ``J`` (6 x 7, translation first); infinite where
+    the tip cannot move along the normal (a singularity along it)."""
+    Jn = normal @ J[:3]
+    mobility = float(Jn @ np.linalg.solve(M, Jn))
+    return 1.0 / mobility if mobility > 0.0 else math.inf
+
+
+def franka_model(model: Any, state: Any) -> tuple[Model, Model]:
+    """The mass matrix and the end effector's zero Jacobian of libfranka's ``model`` at any
+    joint angles ``q``: each evaluated at ``state`` (a ``RobotState``, its load and frames)
+    with its ``q`` replaced (libfranka's arrays are column-major)."""
+
+    def at(q: np.ndarray) -> Any:
+        state.q = q.tolist()
+        return state
+
+    def mass(q: np.ndarray) -> np.ndarray:
+        return np.array(model.mass(at(q))).reshape(7, 7).T
+
+    def jacobian(q: np.ndarray) -> np.ndarray:
+        return np.array(model.zero_jacobian(at(q))).reshape(7, 6).T
+
+    return mass, jacobian
+
+
+def plan(
+    mass: Model,
+    jacobian: Model,
+    q0: np.ndarray,
+    normal: np.ndarray,
+    lower: np.ndarray = LOWER,
+    upper: np.ndarray = UPPER,
+) -> tuple[np.ndarray, np.ndarray]:
+    """The swivel from ``q0`` to the least effective mass along ``normal`` (module
+    docstring), the joints kept ``LIMIT_MARGIN`` inside ``lower`` and ``upper`` (rad): the
+    joint angles along it (k x 7, ``q0`` first) and ``m_n`` at each (kg)."""
+    normal = np.asarray(normal, dtype=float)
+
+    def cost(q: np.ndarray) -> float:
+        return math.log(effective_mass(mass(q), jacobian(q), normal))  # inf: singular along n
+
+    def field(q: np.ndarray, along: np.ndarray | None) -> np.ndarray | None:
+        """The unit null vector at ``q`` signed like ``along`` (None near a singularity)."""
+        _, sigma, vt = np.linalg.svd(jacobian(q))
+        if sigma[-1] < SINGULAR * sigma[0]:
+            return None
+        v = vt[-1]
+        return v if along is None or v @ along >= 0.0 else -v
+
+    q = np.asarray(q0, dtype=float)
+    path, masses = [q], [effective_mass(mass(q), jacobian(q), normal)]
+    v = field(q, None)
+    if v is None or not math.isfinite(masses[0]):
+        return np.array(path), np.array(masses)
+    slope = (cost(q + DIFF * v) - cost(q - DIFF * v)) / (2.0 * DIFF)
+    v = -v if slope > 0.0 else v  # downhill
+    while len(path) * STEP <= MAX_SWIVEL:
+        k1 = v
+        k2 = field(q + 0.5 * STEP * k1, k1)
+        k3 = None if k2 is None else field(q + 0.5 * STEP * k2, k2)
+        k4 = None if k3 is None else field(q + STEP * k3, k3)
+        if k2 is None or k3 is None or k4 is None:
+            break
+        step = STEP * (k1 + 2.0 * k2 + 2.0 * k3 + k4) / 6.0
+        if room(q, step, lower, upper) < 1.0:
+            break
+        q = q + step
+        m = math.exp(cost(q))
+        if m >= masses[-1]:  # past the least mass
+            break
+        path.append(q)
+        masses.append(m)
+        ahead = field(q, k4)
+        if ahead is None:
+            break
+        v = ahead
+    return np.array(path), np.array(masses)
+
+
+class Swivel:
+    """A planned swivel (:func:`plan`'s joint angles) in time: :meth:`at` gives the joint
+    angles at ``t`` s from its start, on a jerk-limited profile of its arc length."""
+
+    def __init__(self, path: np.ndarray) -> None:
+        from ruckig import InputParameter, Result, Ruckig, Trajectory
+
+        self.path = path
+        self.s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(path, axis=0), axis=1))])
+        i = InputParameter(1)
+        i.current_position, i.current_velocity, i.current_acceleration = [0.0], [0.0], [0.0]
+        i.target_position, i.target_velocity, i.target_acceleration = [self.s[-1]], [0.0], [0.0]
+        i.max_velocity, i.max_acceleration, i.max_jerk = [SPEED], [ACCEL], [JERK]
+        self._profile = Trajectory(1)
+        if Ruckig(1).calculate(i, self._profile) not in (Result.Working, Result.Finished):
+            raise RuntimeError("the elbow's profile failed")  # a rest-to-rest move: never
+        self.duration = float(self._profile.duration)
+
+    def at(self, t: float) -> np.ndarray:
+        """The joint angles (rad) ``t`` s into the swivel (its end from ``duration`` on)."""
+        s = self.s[-1] if t >= self.duration else self._profile.at_time(max(t, 0.0))[0][0]
+        return np.array([np.interp(s, self.s, column) for column in self.path.T])
