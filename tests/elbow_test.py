@@ -117,6 +117,7 @@ def test_the_swivel_is_timed_within_its_limits(planned):
     [
         ('robot.null_space="elbow"', "null_space must be 'posture' or 'min-impact'"),
         ("robot.start_joints=[0.0, 7.0]", "start_joints must be joint angles in radians"),
+        ("robot.armature=[0.1, -0.1]", r"armature must be inertias >= 0 \(kg m\^2"),
     ],
 )
 def test_bad_elbow_settings_are_refused(override, message):

@@ -359,10 +359,10 @@ def _impact(out, null_space):
 def test_the_elbow_of_least_mass_lowers_the_first_contact_peak_on_the_simulated_franka(tmp_path):
     """franka-impact: the same tool pose and approach onto 1e5 N/m, the elbow as the arm
     stands or swivelled first (joint position control, the tool held) to the least
-    effective mass along the normal by the robot's own model (libfranka's, 5.2 -> 4.15 kg).
-    In franky-sim's dynamics (its own inertias, the motors' included) the first-contact peak
-    falls as that measure predicts, and by at least the sqrt(m_n) of (R3) on a stiff
-    surface: 48.3 -> 38.5 N measured."""
+    effective mass along the normal by the robot's own model (libfranka's, with the motors'
+    inertia the scenario states: 8.20 -> 5.39 kg). In franky-sim's dynamics the
+    first-contact peak falls as (R3) predicts on a stiff surface, by sqrt(m_n): 0.811
+    predicted, 48.7 -> 38.6 N (0.793) measured."""
     runs = {}
     for null_space in ("posture", "min-impact"):
         out = tmp_path / null_space
@@ -375,12 +375,12 @@ def test_the_elbow_of_least_mass_lowers_the_first_contact_peak_on_the_simulated_
         assert data.x[data.phase == 2].iloc[0] == pytest.approx(0.01, abs=5e-4)  # contact
     light = runs["min-impact"][1]
     assert "swivel_rad" not in runs["posture"][1]
-    assert light["swivel_rad"] > 1.0 and light["swivel_tool_moved_m"] < 1e-3
-    assert light["swivel_tool_turned_rad"] < 0.01
+    assert light["swivel_moved"] and light["swivel_rad"] > 1.0
+    assert light["swivel_tool_moved_m"] < 1e-3 and light["swivel_tool_turned_rad"] < 0.01
     predicted = (light["effective_mass"] / light["effective_mass_start"]) ** 0.5
-    assert predicted < 0.95  # the robot's model: 0.89
+    assert predicted < 0.85
     ratio = light["F_contact_peak"] / runs["posture"][1]["F_contact_peak"]
-    assert ratio < predicted + 0.02  # 0.80
+    assert ratio == pytest.approx(predicted, abs=0.04)
     assert f"first contact peak {light['F_contact_peak']:.3g} N" in done.stdout
 
 
@@ -406,11 +406,15 @@ def test_the_elbow_is_planned_not_moved_in_a_dry_run_and_a_robot_elsewhere_is_re
     finally:
         sim.stop()
     data, summary = read(tmp_path / "dry")
-    assert dry.returncode == 1 and "elbow: swivelled" in dry.stdout  # no contact: not sent
-    assert summary["swivel_rad"] > 1.0 and "swivel_tool_moved_m" not in summary
+    assert dry.returncode == 1 and "elbow: planned (not moved)" in dry.stdout  # none sent
+    assert summary["swivel_rad"] > 1.0 and not summary["swivel_moved"]
+    assert "swivel_tool_moved_m" not in summary
     assert summary["effective_mass"] < summary["effective_mass_start"]
     assert np.ptp(data.x) < 1e-4  # nothing moved
     assert elsewhere.returncode == 2
     assert elsewhere.stderr.startswith("error: robot.start_joints: the robot stands at (")
     assert "joint 2 0.111 rad from the task's" in elsewhere.stderr
     assert not (tmp_path / "off" / "summary.json").exists()
+    short = robot(tmp_path / "short", "--set", "robot.armature=[0.1]", scenario="franka-impact")
+    assert short.returncode == 2
+    assert "robot.armature: a Franka has 7 joints, got 1 values" in short.stderr

@@ -582,8 +582,9 @@ def _on_robot(
     if "swivel_rad" in result.meta:
         m = result.meta
         peak = m["F_contact_peak"]
+        did = "swivelled" if m["swivel_moved"] else "planned (not moved)"
         click.echo(
-            f"elbow: swivelled {m['swivel_rad']:.3g} rad before the task, the effective mass "
+            f"elbow: {did} {m['swivel_rad']:.3g} rad before the task, the effective mass "
             f"along the normal {m['effective_mass_start']:.3g} -> {m['effective_mass']:.3g} kg "
             f"(the robot's model)" + ("" if peak is None else f"; first contact peak {peak:.3g} N")
         )

@@ -67,17 +67,18 @@ def effective_mass(M: np.ndarray, J: np.ndarray, normal: np.ndarray) -> float:
     return 1.0 / mobility if mobility > 0.0 else math.inf
 
 
-def franka_model(model: Any, state: Any) -> tuple[Model, Model]:
+def franka_model(model: Any, state: Any, armature: np.ndarray) -> tuple[Model, Model]:
     """The mass matrix and the end effector's zero Jacobian of libfranka's ``model`` at any
     joint angles ``q``: each evaluated at ``state`` (a ``RobotState``, its load and frames)
-    with its ``q`` replaced (libfranka's arrays are column-major)."""
+    with its ``q`` replaced (libfranka's arrays are column-major); the motors' reflected
+    inertia ``armature`` (kg m^2 per joint) added to the mass matrix's diagonal."""
 
     def at(q: np.ndarray) -> Any:
         state.q = q.tolist()
         return state
 
     def mass(q: np.ndarray) -> np.ndarray:
-        return np.array(model.mass(at(q))).reshape(7, 7).T
+        return np.array(model.mass(at(q))).reshape(7, 7).T + np.diag(armature)
 
     def jacobian(q: np.ndarray) -> np.ndarray:
         return np.array(model.zero_jacobian(at(q))).reshape(7, 6).T

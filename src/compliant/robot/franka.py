@@ -10,7 +10,8 @@ it does not command. The external wrench is libfranka's estimate ``O_F_ext_hat_K
 Before the Cartesian motion starts, the robot's joints are checked against the task's
 ``robot.start_joints``, and with ``robot.null_space = "min-impact"`` the elbow swivels to
 the least effective mass along the normal by joint position control, the tool held
-(:mod:`compliant.robot.elbow`); ``meta`` says what it found and did.
+(:mod:`compliant.robot.elbow`), if that lowers the mass by ``MIN_GAIN`` at least; ``meta``
+says what it found and did.
 
 The two libraries must not share a process (both register libfranka's types).
 """
@@ -33,6 +34,7 @@ __all__ = ["FRANKA_PORT", "Franka", "hello"]
 FRANKA_PORT = 1337  # libfranka's command port
 JOINTS = 7
 START_TOLERANCE = 0.05  # rad: how far from robot.start_joints a joint may stand
+MIN_GAIN = 0.05  # the least relative fall of the effective mass a swivel is moved for
 
 
 def hello(sock: socket.socket) -> bytes:
@@ -77,11 +79,12 @@ class Franka:
     ) -> None:
         import pylibfranka as plf
 
-        if task is not None and task.start_joints and len(task.start_joints) != JOINTS:
-            raise ValueError(
-                f"robot.start_joints: a Franka has {JOINTS} joints, got "
-                f"{len(task.start_joints)} angles"
-            )
+        for name in ("start_joints", "armature"):
+            given = () if task is None else getattr(task, name)
+            if given and len(given) != JOINTS:
+                raise ValueError(
+                    f"robot.{name}: a Franka has {JOINTS} joints, got {len(given)} values"
+                )
         self._plf = plf
         self.host, self.dry_run = host, dry_run
         self.task = task
@@ -127,7 +130,8 @@ class Franka:
     def _swivel(self, state: Any, normal: np.ndarray) -> None:
         """Plan the elbow's swivel on the robot's model and move it (module docstring)."""
         try:
-            mass, jacobian = franka_model(self._robot.load_model(), state)
+            armature = np.array(self.task.armature or (0.0,) * JOINTS)  # type: ignore[union-attr]
+            mass, jacobian = franka_model(self._robot.load_model(), state, armature)
         except Exception as exc:
             raise RobotError(f"loading the robot's model: {exc}") from None
         q0 = np.array(state.q)
@@ -145,7 +149,9 @@ class Franka:
             "swivel_rad": float(swivel.s[-1]),
             "swivel_joints": path[-1].tolist(),
         }
-        if self.dry_run or len(path) < 2:
+        moved = bool(not self.dry_run and masses[-1] <= (1.0 - MIN_GAIN) * masses[0])
+        self.meta["swivel_moved"] = moved
+        if not moved:
             return
         plf = self._plf
         control, q, before = None, q0, self._sample(state).pose

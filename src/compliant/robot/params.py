@@ -106,7 +106,10 @@ class RobotParams:
       with the tool held to the least effective mass along the normal, by the robot's own
       model: :mod:`compliant.robot.elbow`); ``start_joints`` (rad): the joint angles the
       robot must stand at when the task starts (the simulators start there; a robot
-      further than 0.05 rad from them is refused before anything moves), or empty.
+      further than 0.05 rad from them is refused before anything moves), or empty;
+      ``armature`` (kg m^2 per joint, or empty: none): the motors' reflected inertia, which
+      a robot's model may leave out (libfranka's does), added to it for the elbow's
+      measure.
     - ``late_period`` (s): a control period longer than this is a deadline miss;
       ``max_gap`` (s): a gap between two samples longer than this is a fault;
       ``stale_samples``: this many samples in a row with a bit-identical wrench is a
@@ -127,6 +130,7 @@ class RobotParams:
     selection: tuple[str, ...] = ("path", "path", "force", "hold", "hold", "hold")
     null_space: str = "posture"
     start_joints: tuple[float, ...] = ()
+    armature: tuple[float, ...] = ()
     late_period: float = 0.002
     max_gap: float = 0.05
     stale_samples: int = 20
@@ -164,6 +168,11 @@ class RobotParams:
             raise ValueError(
                 f"RobotParams.start_joints must be joint angles in radians (at most 2 pi), "
                 f"got {joints!r}"
+            )
+        if not all(isinstance(a, float) and 0.0 <= a < math.inf for a in self.armature):
+            raise ValueError(
+                f"RobotParams.armature must be inertias >= 0 (kg m^2 per joint), "
+                f"got {self.armature!r}"
             )
         g = self.gravity
         if not (len(g) == 3 and all(isinstance(v, float) and math.isfinite(v) for v in g)):
