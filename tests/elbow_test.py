@@ -10,7 +10,7 @@ from click.testing import CliRunner
 from compliant.arm import Arm, ArmParams
 from compliant.arm.redundancy import LIMIT_MARGIN
 from compliant.cli import cli
-from compliant.robot.elbow import ACCEL, SPEED, Swivel, effective_mass, plan
+from compliant.robot.elbow import ACCEL, SPEED, STEP, Swivel, effective_mass, measure, plan
 from compliant.scenarios import ScenarioError, load, with_values
 
 DT = 1e-3
@@ -38,23 +38,37 @@ def _model(arm):
         mujoco.mj_fullM(m, d, M)
         return M
 
-    return mass, jacobian
+    def gravity(q):
+        jacobian(q)
+        g = np.zeros(m.nv)
+        mujoco.mj_rne(m, d, 0, g)  # at rest: g(q)
+        return g
+
+    return mass, jacobian, gravity
+
+
+def _plan(arm, q0, name="min-impact", force=0.0, lower=None, upper=None):
+    mass, jacobian, gravity = _model(arm)
+    cost = measure(name, mass, jacobian, gravity, NORMAL, force, arm.torque_limit)
+    limits = arm.model.jnt_range
+    lower = limits[:, 0] if lower is None else lower
+    upper = limits[:, 1] if upper is None else upper
+    path, costs = plan(cost, jacobian, q0, lower, upper, longest=10.0)  # the whole swivel
+    return path, np.exp(costs)
 
 
 @pytest.fixture(scope="module")
 def planned():
     posture = Arm(ArmParams(z0=40.0, null_space="posture"), DT)
     q0 = posture.start(POSE)
-    mass, jacobian = _model(posture)
-    m = posture.model
-    path, masses = plan(mass, jacobian, q0, NORMAL, m.jnt_range[:, 0], m.jnt_range[:, 1])
+    path, masses = _plan(posture, q0)
     return posture, q0, path, masses
 
 
 def test_effective_mass_is_mujocos(planned):
     """(R1) from the matrices equals the arm's own (R1) through MuJoCo's factorised M."""
     arm, q0, path, _ = planned
-    mass, jacobian = _model(arm)
+    mass, jacobian, _ = _model(arm)
     for q in (q0, path[len(path) // 2], path[-1]):
         expected = arm.null_task.effective_mass(q)
         assert effective_mass(mass(q), jacobian(q), NORMAL) == pytest.approx(expected, rel=1e-9)
@@ -74,7 +88,10 @@ def test_the_swivel_holds_the_tool_and_ends_at_the_arms_own_lightest_elbow(plann
     q_light = light.start(POSE)
     expected = light.null_task.effective_mass(q_light)
     assert masses[0] > 2.0 * expected  # a heavy elbow to start from (69.6 kg)
-    assert masses[-1] == pytest.approx(expected, rel=2e-3)  # (22.4 kg; a flat minimum,
+    assert masses[-1] == pytest.approx(expected, rel=2e-3)
+    assert (
+        len(path) * STEP < 10.0
+    )  # it ended at the least, not at its length  # (22.4 kg; a flat minimum,
     # 0.06 % over 0.1 rad of swivel, where the two elbows differ by 0.16 rad at most)
     lower, upper = arm.model.jnt_range[:, 0], arm.model.jnt_range[:, 1]
     assert np.all(path >= lower + LIMIT_MARGIN) and np.all(path <= upper - LIMIT_MARGIN)
@@ -82,7 +99,6 @@ def test_the_swivel_holds_the_tool_and_ends_at_the_arms_own_lightest_elbow(plann
 
 def test_the_swivel_stops_at_a_joint_limit_and_at_a_singularity(planned):
     arm, q0, path, masses = planned
-    mass, jacobian = _model(arm)
     lower, upper = arm.model.jnt_range[:, 0].copy(), arm.model.jnt_range[:, 1].copy()
     mid = path[len(path) // 2]
     moving = int(np.argmax(np.abs(path[-1] - q0)))  # the joint the swivel moves most
@@ -91,12 +107,32 @@ def test_the_swivel_stops_at_a_joint_limit_and_at_a_singularity(planned):
         fence[1][moving] = mid[moving] + LIMIT_MARGIN
     else:
         fence[0][moving] = mid[moving] - LIMIT_MARGIN
-    short, light = plan(mass, jacobian, q0, NORMAL, *fence)
+    short, light = _plan(arm, q0, lower=fence[0], upper=fence[1])
     assert len(short) < len(path) and light[-1] > masses[-1]
     assert np.all(short >= fence[0] + LIMIT_MARGIN) and np.all(short <= fence[1] - LIMIT_MARGIN)
     straight = np.zeros(arm.model.nv)  # every joint at 0: the arm stretched out, singular
-    alone, _ = plan(mass, jacobian, straight, NORMAL, lower, upper)
+    alone, _ = _plan(arm, straight)
     assert alone.shape == (1, arm.model.nv)
+
+
+def test_the_force_margin_is_the_arms_and_its_swivel_ends_at_the_arms_elbow():
+    """The force-margin measure from the matrices and the gravity torques equals the arm's
+    own (R2) term at any q and force, and its swivel ends on the arm's own force-margin
+    elbow's cost (the arm's IK, the force 0 at its start)."""
+    arm = Arm(ArmParams(z0=40.0, null_space="force-margin"), DT)
+    posture = Arm(ArmParams(z0=40.0, null_space="posture"), DT)
+    q0, q_arm = posture.start(POSE), arm.start(POSE)
+    mass, jacobian, gravity = _model(arm)
+    task = arm.null_task
+    for force in (0.0, 45.0):
+        task.force = force
+        cost = measure("force-margin", mass, jacobian, gravity, NORMAL, force, arm.torque_limit)
+        for q in (q0, q_arm):
+            assert cost(q) == pytest.approx(task.cost(q), rel=1e-9, abs=1e-12)
+    task.force = 0.0
+    path, margins = _plan(arm, q0, "force-margin")
+    assert len(path) > 10 and np.all(np.diff(margins) < 0.0) and len(path) * STEP < 10.0
+    assert np.log(margins[-1]) == pytest.approx(task.cost(q_arm), abs=2e-3)
 
 
 def test_the_swivel_is_timed_within_its_limits(planned):

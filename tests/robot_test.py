@@ -406,7 +406,9 @@ def test_the_elbow_is_planned_not_moved_in_a_dry_run_and_a_robot_elsewhere_is_re
     finally:
         sim.stop()
     data, summary = read(tmp_path / "dry")
-    assert dry.returncode == 1 and "elbow: planned (not moved)" in dry.stdout  # none sent
+    assert (
+        dry.returncode == 1 and "elbow (min-impact): planned (not moved)" in dry.stdout
+    )  # none sent
     assert summary["swivel_rad"] > 1.0 and not summary["swivel_moved"]
     assert "swivel_tool_moved_m" not in summary
     assert summary["effective_mass"] < summary["effective_mass_start"]

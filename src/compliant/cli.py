@@ -584,9 +584,10 @@ def _on_robot(
         peak = m["F_contact_peak"]
         did = "swivelled" if m["swivel_moved"] else "planned (not moved)"
         click.echo(
-            f"elbow: {did} {m['swivel_rad']:.3g} rad before the task, the effective mass "
-            f"along the normal {m['effective_mass_start']:.3g} -> {m['effective_mass']:.3g} kg "
-            f"(the robot's model)" + ("" if peak is None else f"; first contact peak {peak:.3g} N")
+            f"elbow ({m['null_space']}): {did} {m['swivel_rad']:.3g} rad before the task, its "
+            f"measure x{m['measure_ratio']:.3g}; the effective mass along the normal "
+            f"{m['effective_mass_start']:.3g} -> {m['effective_mass']:.3g} kg (the robot's "
+            f"model)" + ("" if peak is None else f"; first contact peak {peak:.3g} N")
         )
     if "M_t_peak" in result.meta:
         turn = ", ".join(f"{math.degrees(a):.3g}" for a in result.meta["theta_t_final"])
@@ -619,7 +620,8 @@ def _robot(kind: str, host: str, realtime: str, dry_run: bool, scenario: Any) ->
         if kind == "franka":
             from .robot.franka import Franka
 
-            return Franka(host, realtime=realtime, dry_run=dry_run, task=task)
+            force = 0.0 if scenario.setpoint is None else float(scenario.setpoint.F_r)
+            return Franka(host, realtime=realtime, dry_run=dry_run, task=task, force=force)
         from .robot.ur import UR
 
         return UR(host, frequency=1.0 / dt, dry_run=dry_run)

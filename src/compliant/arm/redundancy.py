@@ -43,7 +43,7 @@ import math
 import mujoco
 import numpy as np
 
-__all__ = ["NULL_SPACE_WEIGHTS", "NullSpaceTask", "null_weights", "room"]
+__all__ = ["NULL_SPACE_WEIGHTS", "NullSpaceTask", "force_margin", "null_weights", "room"]
 
 #: The null-space tasks by name: the weights ``(w_p, w_i, w_f)`` of (R2).
 NULL_SPACE_WEIGHTS = {
@@ -140,10 +140,7 @@ class NullSpaceTask:
             h += self.w_i * math.log(self._effective_mass())
         if self.w_f:
             ratio = self._torque_ratio(self.force)
-            JJt = self._jac @ self._jac.T
-            JJt.flat[::7] += self.damping2
-            transmission = float(self.normal6 @ np.linalg.solve(JJt, self.normal6))
-            h += self.w_f * 0.5 * math.log(float(ratio @ ratio) * transmission)
+            h += self.w_f * force_margin(ratio, self._jac, self.normal6, self.damping2)
         return h
 
     def direction(self, q: np.ndarray, q_rest: np.ndarray, jac: np.ndarray) -> np.ndarray:
@@ -162,6 +159,16 @@ class NullSpaceTask:
         newton = slope / curvature if curvature > 0 else math.copysign(MAX_STEP, slope)
         step = -min(max(newton, -MAX_STEP), MAX_STEP) * v
         return step * room(q, step, self.lower, self.upper)
+
+
+def force_margin(ratio: np.ndarray, jac: np.ndarray, normal6: np.ndarray, damping2: float) -> float:
+    """(R2)'s force-margin term: ``ln(sum_i ratio_i^2 n_6' (J J' + lambda^2 I)^-1 n_6) / 2``
+    of the torque ratios ``ratio`` (``tau_i / tau_max,i``) and the 6 x n Jacobian ``jac``
+    (``damping2``: ``lambda^2``)."""
+    JJt = jac @ jac.T
+    JJt.flat[::7] += damping2
+    transmission = float(normal6 @ np.linalg.solve(JJt, normal6))
+    return 0.5 * math.log(float(ratio @ ratio) * transmission)
 
 
 def room(q: np.ndarray, step: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> float:

@@ -1,6 +1,7 @@
 """A Franka's elbow put to work for the force loop: before the task, the swivel to the least
-effective mass along the normal, planned on the robot's own model and moved by joint
-position control with the tool held (``robot.null_space = "min-impact"``).
+effective mass along the normal (``robot.null_space = "min-impact"``) or to the widest
+force margin (``"force-margin"``), planned on the robot's own model and moved by joint
+position control with the tool held.
 
 The tool's first-contact force peak grows with the arm's effective mass along the normal
 (:mod:`compliant.arm.redundancy`, (R1) and (R3): ``u sqrt(k_e m_n)`` on a surface stiffer
@@ -10,19 +11,23 @@ than the servo)::
 
 with ``M`` and the end effector's zero Jacobian ``J`` from libfranka's ``Model`` at the
 joint angles ``q`` (:func:`franka_model`: all a real Franka offers, its rigid bodies
-without the motors' inertia). pylibfranka's ``CartesianPose`` carries no elbow (libfranka's
+without the motors' inertia, which ``robot.armature`` adds). The force margin is (R2)'s
+term of :func:`compliant.arm.redundancy.force_margin`, with the torques that hold the arm
+against gravity and press the setpoint's force along the normal, over the joints' torque
+limits (:func:`measure`). pylibfranka's ``CartesianPose`` carries no elbow (libfranka's
 C++ command has one), so the elbow cannot ride on the force loop's commands; it is set
 before them, and the Cartesian control started after keeps it.
 
 **The plan** (:func:`plan`) follows the swivel, the null space of the 6 x 7 Jacobian (its
-last right singular vector ``v``, signed to continue the last step), downhill on
-``ln m_n`` (its slope along ``v`` by central differences), in steps of ``STEP`` rad of
+last right singular vector ``v``, signed to continue the last step), downhill on the
+measure's logarithm (its slope along ``v`` by central differences), in steps of ``STEP`` rad of
 joint-space arc length by the classical Runge-Kutta rule on the unit field ``v``: the
 tool's pose is held to that rule's error, fourth order in the step (no forward
-kinematics needed, which pylibfranka does not expose). It ends at the least ``m_n`` it
+kinematics needed, which pylibfranka does not expose). It ends at the least measure it
 passed (the slope's sign change, within a step), or where a step would take a joint
 within ``LIMIT_MARGIN`` of its limit (libfranka's, of the FR3 and the Panda both), near a
-singularity (no swivel defined), or after ``MAX_SWIVEL`` rad.
+singularity (no swivel defined), or after ``MAX_SWIVEL`` rad (of arc length, which is
+more than the swivel's angle).
 
 **The motion** (:class:`Swivel`): along the planned path at a jerk-limited pace (ruckig,
 rest to rest, within ``SPEED``, ``ACCEL`` and ``JERK`` of arc length: every joint within
@@ -37,13 +42,17 @@ from typing import Any
 
 import numpy as np
 
-from ..arm.redundancy import room
+from ..arm.redundancy import force_margin, room
 
-__all__ = ["LOWER", "UPPER", "Swivel", "effective_mass", "franka_model", "plan"]
+__all__ = ["LOWER", "UPPER", "Swivel", "effective_mass", "franka_model", "measure", "plan"]
 
 #: Joint limits (rad) inside both the FR3's and the Panda's (libfranka's documentation).
 LOWER = np.array([-2.7437, -1.7628, -2.8973, -3.0421, -2.8065, 0.5445, -2.8973])
 UPPER = np.array([2.7437, 1.7628, 2.8973, -0.1518, 2.8065, 3.7525, 2.8973])
+#: The joints' torque limits (N m), the FR3's and the Panda's.
+TAU_MAX = np.array([87.0, 87.0, 87.0, 87.0, 12.0, 12.0, 12.0])
+#: ``lambda`` (rad) of the force margin's damped transmission, the arm model's IK's.
+DAMPING = 1e-3
 #: The plan's step along the swivel (rad of joint-space arc length).
 STEP = 0.01
 #: The longest swivel planned (rad).
@@ -56,6 +65,7 @@ DIFF = 1e-4
 SPEED, ACCEL, JERK = 0.4, 1.0, 5.0
 
 Model = Callable[[np.ndarray], np.ndarray]
+Cost = Callable[[np.ndarray], float]
 
 
 def effective_mass(M: np.ndarray, J: np.ndarray, normal: np.ndarray) -> float:
@@ -67,11 +77,12 @@ def effective_mass(M: np.ndarray, J: np.ndarray, normal: np.ndarray) -> float:
     return 1.0 / mobility if mobility > 0.0 else math.inf
 
 
-def franka_model(model: Any, state: Any, armature: np.ndarray) -> tuple[Model, Model]:
-    """The mass matrix and the end effector's zero Jacobian of libfranka's ``model`` at any
-    joint angles ``q``: each evaluated at ``state`` (a ``RobotState``, its load and frames)
-    with its ``q`` replaced (libfranka's arrays are column-major); the motors' reflected
-    inertia ``armature`` (kg m^2 per joint) added to the mass matrix's diagonal."""
+def franka_model(model: Any, state: Any, armature: np.ndarray) -> tuple[Model, Model, Model]:
+    """The mass matrix, the end effector's zero Jacobian and the gravity torques of
+    libfranka's ``model`` at any joint angles ``q``: each evaluated at ``state`` (a
+    ``RobotState``, its load and frames) with its ``q`` replaced (libfranka's arrays are
+    column-major); the motors' reflected inertia ``armature`` (kg m^2 per joint) added to
+    the mass matrix's diagonal."""
 
     def at(q: np.ndarray) -> Any:
         state.q = q.tolist()
@@ -83,24 +94,50 @@ def franka_model(model: Any, state: Any, armature: np.ndarray) -> tuple[Model, M
     def jacobian(q: np.ndarray) -> np.ndarray:
         return np.array(model.zero_jacobian(at(q))).reshape(7, 6).T
 
-    return mass, jacobian
+    def gravity(q: np.ndarray) -> np.ndarray:
+        return np.array(model.gravity(at(q)))
+
+    return mass, jacobian, gravity
+
+
+def measure(
+    name: str,
+    mass: Model,
+    jacobian: Model,
+    gravity: Model,
+    normal: np.ndarray,
+    force: float,
+    torque_limit: np.ndarray = TAU_MAX,
+) -> Cost:
+    """The logarithm of the null-space choice ``name``'s measure at ``q`` (infinite where the
+    tip cannot move along ``normal``): ``"min-impact"``, (R1)'s ``ln m_n``;
+    ``"force-margin"``, (R2)'s force-margin term, the joints holding gravity and pressing
+    ``force`` (N) along the normal, as fractions of ``torque_limit``."""
+    normal6 = np.concatenate([normal, np.zeros(3)])
+
+    def min_impact(q: np.ndarray) -> float:
+        return math.log(effective_mass(mass(q), jacobian(q), normal))
+
+    def margin(q: np.ndarray) -> float:
+        J = jacobian(q)
+        ratio = (gravity(q) + force * (normal @ J[:3])) / torque_limit
+        return force_margin(ratio, J, normal6, DAMPING**2)
+
+    return {"min-impact": min_impact, "force-margin": margin}[name]
 
 
 def plan(
-    mass: Model,
+    cost: Cost,
     jacobian: Model,
     q0: np.ndarray,
-    normal: np.ndarray,
     lower: np.ndarray = LOWER,
     upper: np.ndarray = UPPER,
+    longest: float = MAX_SWIVEL,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """The swivel from ``q0`` to the least effective mass along ``normal`` (module
-    docstring), the joints kept ``LIMIT_MARGIN`` inside ``lower`` and ``upper`` (rad): the
-    joint angles along it (k x 7, ``q0`` first) and ``m_n`` at each (kg)."""
-    normal = np.asarray(normal, dtype=float)
-
-    def cost(q: np.ndarray) -> float:
-        return math.log(effective_mass(mass(q), jacobian(q), normal))  # inf: singular along n
+    """The swivel from ``q0`` downhill on ``cost`` (a measure's logarithm: :func:`measure`)
+    to its least (module docstring), the joints kept ``LIMIT_MARGIN`` inside ``lower`` and
+    ``upper`` (rad), at most ``longest`` rad of arc length: the joint angles along it (k x 7,
+    ``q0`` first) and the cost at each."""
 
     def field(q: np.ndarray, along: np.ndarray | None) -> np.ndarray | None:
         """The unit null vector at ``q`` signed like ``along`` (None near a singularity)."""
@@ -111,13 +148,13 @@ def plan(
         return v if along is None or v @ along >= 0.0 else -v
 
     q = np.asarray(q0, dtype=float)
-    path, masses = [q], [effective_mass(mass(q), jacobian(q), normal)]
+    path, costs = [q], [cost(q)]
     v = field(q, None)
-    if v is None or not math.isfinite(masses[0]):
-        return np.array(path), np.array(masses)
+    if v is None or not math.isfinite(costs[0]):
+        return np.array(path), np.array(costs)
     slope = (cost(q + DIFF * v) - cost(q - DIFF * v)) / (2.0 * DIFF)
     v = -v if slope > 0.0 else v  # downhill
-    while len(path) * STEP <= MAX_SWIVEL:
+    while len(path) * STEP <= longest:
         k1 = v
         k2 = field(q + 0.5 * STEP * k1, k1)
         k3 = None if k2 is None else field(q + 0.5 * STEP * k2, k2)
@@ -128,16 +165,16 @@ def plan(
         if room(q, step, lower, upper) < 1.0:
             break
         q = q + step
-        m = math.exp(cost(q))
-        if m >= masses[-1]:  # past the least mass
+        h = cost(q)
+        if h >= costs[-1]:  # past the least
             break
         path.append(q)
-        masses.append(m)
+        costs.append(h)
         ahead = field(q, k4)
         if ahead is None:
             break
         v = ahead
-    return np.array(path), np.array(masses)
+    return np.array(path), np.array(costs)
 
 
 class Swivel:

@@ -10,7 +10,8 @@ it does not command. The external wrench is libfranka's estimate ``O_F_ext_hat_K
 Before the Cartesian motion starts, the robot's joints are checked against the task's
 ``robot.start_joints``, and with ``robot.null_space = "min-impact"`` the elbow swivels to
 the least effective mass along the normal by joint position control, the tool held
-(:mod:`compliant.robot.elbow`), if that lowers the mass by ``MIN_GAIN`` at least; ``meta``
+(:mod:`compliant.robot.elbow`; ``"force-margin"``: to the widest force margin), if that
+lowers its measure by ``MIN_GAIN`` at least; ``meta``
 says what it found and did.
 
 The two libraries must not share a process (both register libfranka's types).
@@ -18,13 +19,14 @@ The two libraries must not share a process (both register libfranka's types).
 
 from __future__ import annotations
 
+import math
 import socket
 import struct
 from typing import Any
 
 import numpy as np
 
-from .elbow import Swivel, franka_model, plan
+from .elbow import Swivel, effective_mass, franka_model, measure, plan
 from .loop import RobotError, Sample
 from .params import RobotParams
 from .reach import require_answer
@@ -34,7 +36,7 @@ __all__ = ["FRANKA_PORT", "Franka", "hello"]
 FRANKA_PORT = 1337  # libfranka's command port
 JOINTS = 7
 START_TOLERANCE = 0.05  # rad: how far from robot.start_joints a joint may stand
-MIN_GAIN = 0.05  # the least relative fall of the effective mass a swivel is moved for
+MIN_GAIN = 0.05  # the least relative fall of its measure a swivel is moved for
 
 
 def hello(sock: socket.socket) -> bytes:
@@ -64,7 +66,8 @@ class Franka:
     capabilities, as it should on hardware) or ``"ignore"`` (for the simulator).
     ``dry_run``: read the robot every period and compute, but never start a motion: the
     commands are only recorded (``commands``; the elbow's swivel is planned, not moved).
-    ``task``: the scenario's robot (its start joints, null space and normal).
+    ``task``: the scenario's robot (its start joints, null space and normal); ``force``
+    (N): the force the task presses with (the force margin's).
     """
 
     period = 0.001
@@ -76,6 +79,7 @@ class Franka:
         realtime: str = "enforce",
         dry_run: bool = False,
         task: RobotParams | None = None,
+        force: float = 0.0,
     ) -> None:
         import pylibfranka as plf
 
@@ -87,7 +91,7 @@ class Franka:
                 )
         self._plf = plf
         self.host, self.dry_run = host, dry_run
-        self.task = task
+        self.task, self.force = task, force
         self.meta: dict[str, Any] = {}
         config = plf.RealtimeConfig.kIgnore if realtime == "ignore" else plf.RealtimeConfig.kEnforce
         require_answer(host, FRANKA_PORT, hello, REPLY)
@@ -112,8 +116,8 @@ class Franka:
         task = self.task
         if task is not None:
             _require_start(task, np.array(state.q))
-            if task.null_space == "min-impact":
-                self._swivel(state, task.direction)
+            if task.null_space != "posture":
+                self._swivel(state, task)
         try:
             if self.dry_run:
                 return self._sample(self._robot.read_once())
@@ -127,31 +131,34 @@ class Franka:
         self._last = sample.pose
         return sample
 
-    def _swivel(self, state: Any, normal: np.ndarray) -> None:
+    def _swivel(self, state: Any, task: RobotParams) -> None:
         """Plan the elbow's swivel on the robot's model and move it (module docstring)."""
+        armature = np.array(task.armature or (0.0,) * JOINTS)
         try:
-            armature = np.array(self.task.armature or (0.0,) * JOINTS)  # type: ignore[union-attr]
-            mass, jacobian = franka_model(self._robot.load_model(), state, armature)
+            mass, jacobian, gravity = franka_model(self._robot.load_model(), state, armature)
         except Exception as exc:
             raise RobotError(f"loading the robot's model: {exc}") from None
-        q0 = np.array(state.q)
-        path, masses = plan(mass, jacobian, q0, normal)
-        if not np.isfinite(masses[0]):
+        q0, n = np.array(state.q), task.direction
+        cost = measure(task.null_space, mass, jacobian, gravity, n, self.force)
+        path, costs = plan(cost, jacobian, q0)
+        if not np.isfinite(costs[0]):
             raise ValueError(
                 "robot.null_space: the arm stands singular along the normal (the tool cannot "
                 "move along it): start from another pose"
             )
         swivel = Swivel(path)
+        ends = [effective_mass(mass(q), jacobian(q), n) for q in (path[0], path[-1])]
+        ratio = math.exp(costs[-1] - costs[0])  # the measure's, end over start
         self.meta = {
-            "null_space": "min-impact",
-            "effective_mass_start": float(masses[0]),
-            "effective_mass": float(masses[-1]),
+            "null_space": task.null_space,
+            "effective_mass_start": ends[0],
+            "effective_mass": ends[1],
+            "measure_ratio": ratio,
             "swivel_rad": float(swivel.s[-1]),
             "swivel_joints": path[-1].tolist(),
+            "swivel_moved": not self.dry_run and ratio <= 1.0 - MIN_GAIN,
         }
-        moved = bool(not self.dry_run and masses[-1] <= (1.0 - MIN_GAIN) * masses[0])
-        self.meta["swivel_moved"] = moved
-        if not moved:
+        if not self.meta["swivel_moved"]:
             return
         plf = self._plf
         control, q, before = None, q0, self._sample(state).pose

@@ -25,7 +25,7 @@ __all__ = [
 ]
 
 #: What a redundant arm's elbow may do for the task (``robot.null_space``).
-NULL_SPACES = ("posture", "min-impact")
+NULL_SPACES = ("posture", "min-impact", "force-margin")
 
 #: The base-frame directions a scenario may name as the surface normal, pointing into it.
 NORMALS = {
@@ -102,11 +102,13 @@ class RobotParams:
       ``[moment]`` compensator holding the moment ``M_r`` about it, so that a flat tool
       turns until it lies on the surface). A path that moves along a held axis is refused.
     - ``null_space``: what a redundant arm's elbow does for the task: ``"posture"`` (the
-      one it stands at, kept) or ``"min-impact"`` (on a Franka, before the task, swivelled
+      one it stands at, kept), ``"min-impact"`` (on a Franka, before the task, swivelled
       with the tool held to the least effective mass along the normal, by the robot's own
-      model: :mod:`compliant.robot.elbow`); ``start_joints`` (rad): the joint angles the
-      robot must stand at when the task starts (the simulators start there; a robot
-      further than 0.05 rad from them is refused before anything moves), or empty;
+      model: :mod:`compliant.robot.elbow`) or ``"force-margin"`` (the same, to the widest
+      torque margin and transmission along the normal for the setpoint's force);
+      ``start_joints`` (rad): the joint angles the robot must stand at when the task
+      starts (the simulators start there; a robot further than 0.05 rad from them is
+      refused before anything moves), or empty;
       ``armature`` (kg m^2 per joint, or empty: none): the motors' reflected inertia, which
       a robot's model may leave out (libfranka's does), added to it for the elbow's
       measure.
