@@ -209,8 +209,10 @@ def test_paper_uniformity_fixed_pi_limit_matches_the_analysis(tmp_path, same_ima
 
     from compliant.cli import cli
 
+    # one worker: as fast as two here (31 s), and the suite's other process has the other
+    # core (a Dask cluster's results are test_a_local_dask_cluster_gives_the_same_results')
     result = CliRunner().invoke(
-        cli, ["campaign", "paper-uniformity", "--out", str(tmp_path), "--workers", "2"]
+        cli, ["campaign", "paper-uniformity", "--out", str(tmp_path), "--workers", "1"]
     )
     assert result.exit_code == 0, result.output
     results = pd.read_parquet(tmp_path / "results.parquet")
