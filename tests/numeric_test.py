@@ -1,3 +1,4 @@
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -9,6 +10,7 @@ from compliant._numeric import (
     first_order_coefficients,
     lowpass_coefficients,
     require_finite,
+    table,
 )
 
 
@@ -67,3 +69,14 @@ def test_first_order_static_gain_and_pure_spring():
     c, g0, g1 = first_order_coefficients(0.05, 2.0, 1e-3)
     assert (g0 + g1) / (1 - c) == pytest.approx(0.5)
     assert first_order_coefficients(0.0, 4.0, 1e-3) == (0.0, 0.25, 0.0)
+
+
+def test_a_loops_record_becomes_the_array_numpy_makes_of_it():
+    rng = np.random.default_rng(3)
+    rows = [tuple(rng.normal(size=6).tolist()) for _ in range(101)]
+    rows[7] = (*rows[7][:5], math.nan)  # a dropped sample's F_meas
+    rows[9] = (np.float64(1.5), 2, -0.0, math.inf, 1e-310, 3.0)  # mixed number types
+    assert np.array_equal(table(rows, 6), np.array(rows, dtype=float), equal_nan=True)
+    single = rng.normal(size=11).tolist()  # one signal: attrgetter's values, not tuples
+    assert np.array_equal(table(single, 1), np.array(single).reshape(11, 1))
+    assert table([], 6).shape == (0, 6)

@@ -21,7 +21,7 @@ import numpy as np
 import scipy.linalg
 
 from .._numeric import check_params, namespace, on_host, repeat, require_finite
-from .environment import Surface, contact_force
+from .environment import Surface, contact_coefficients, contact_force
 
 __all__ = ["ServoAxis", "ServoAxisParams"]
 
@@ -236,13 +236,17 @@ class ServoAxis:
         ``changed`` where the regime at ``(x1, v1)`` differs (those loops need :meth:`_rk4`).
         ``table``: :meth:`regimes` of ``k_e`` (arrays of loops); floats use the cache."""
         surface, p = self.surface, self.params
-        k, c = surface.coefficients(x, v, k_e)
-        coefficients = self._exact(k, c) if table is None else select(table, k, c)
+        x_e, c_e = surface.x_e, surface.params.c_e
+        k, c = contact_coefficients(x, v, k_e, x_e, c_e)
+        if table is None:
+            coefficients = self._cache.get((k, c)) or self._exact(k, c)
+        else:
+            coefficients = select(table, k, c)
         f00, f01, f10, f11, g0, g1 = coefficients
-        u = (p.K_m * x_c + k * surface.x_e) / p.J_m
+        u = (p.K_m * x_c + k * x_e) / p.J_m
         x1 = f00 * x + f01 * v + g0 * u
         v1 = f10 * x + f11 * v + g1 * u
-        k1, c1 = surface.coefficients(x1, v1, k_e)
+        k1, c1 = contact_coefficients(x1, v1, k_e, x_e, c_e)
         return x1, v1, (k1 != k) | (c1 != c)
 
     def advance(self, x: float, v: float, x_c: float, k_e: float) -> tuple[float, float]:

@@ -296,10 +296,6 @@ class Surface:
                 k_e = 0.0
         return k_e
 
-    def coefficients(self, x: Any, v: Any, k_e: Any) -> tuple[Any, Any]:
-        """``(k, c)`` of the regime at ``(x, v)`` (:func:`contact_coefficients`)."""
-        return contact_coefficients(x, v, k_e, self.x_e, self.params.c_e)
-
     def force(self, x: Any, v: Any, k_e: Any) -> Any:
         """Contact force ``F`` at ``(x, v)`` with stiffness ``k_e`` (:func:`contact_force`)."""
         return contact_force(x, v, k_e, self.x_e, self.params.c_e)

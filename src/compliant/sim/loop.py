@@ -14,7 +14,7 @@ from typing import Any
 
 import numpy as np
 
-from .._numeric import NonFiniteError
+from .._numeric import NonFiniteError, table
 from ..control.base import Compensator
 from ..control.stage import ControlStage, as_stage
 from ..models import ForceSensor, ServoAxis, force_jump
@@ -63,7 +63,7 @@ def add_target_columns(
 ) -> None:
     """Add ``F_r``/``F_target`` and the law's logged signals to a run's ``columns``
     (a signal never replaces a column the loop recorded, such as a supervised ``x_f``)."""
-    sig = np.array(logged, dtype=float).reshape(n, -1)
+    sig = table(logged, len(stage.signal_names))
     named = dict(zip(stage.signal_names, sig.T, strict=True))
     if stage.mode == "admittance":
         columns["F_r"] = columns["F_target"] = np.asarray(F_r, dtype=float)
@@ -141,7 +141,7 @@ def simulate(
     x_r_list = np.asarray(x_r, dtype=float).tolist()
     F_r_list = np.asarray(F_r, dtype=float).tolist() if F_r is not None else [0.0] * n
     step, force, measure, advance = stage.step, surface.force, sensor.measure, axis.advance
-    signals = attrgetter(*stage.signal_names)
+    signals, law = attrgetter(*stage.signal_names), stage.law
     stage.reset()
     sensor.reset()
     s_list = np.broadcast_to(np.asarray(s, dtype=float), (n,)).tolist()
@@ -175,7 +175,7 @@ def simulate(
                 F_meas, counter = faults.apply(i, F_meas)
             x_c = step(F_meas, F_r=F_r_list[i], x_r=x_r_i, v=v, x_e=x_e, x=x, counter=counter)
             rows.append((x, v, x_c, stage.x_f, F, math.nan if F_meas is None else F_meas))
-            logged.append(signals(stage.state))
+            logged.append(signals(law.state))
             x, v = advance(x, v, x_c, k_e_i)
     except NonFiniteError as exc:
         message = f"the loop diverged at t = {i * dt:.4f} s ({exc})"
@@ -205,7 +205,7 @@ def _recorded(
 ) -> Result:
     """The run's columns over its first ``m`` samples (all of them, or those before it
     diverged)."""
-    data = np.array(rows[:m]).reshape(m, 6)
+    data = table(rows[:m], 6)
     columns = {"t": t[:m], "x": data[:, 0], "v": data[:, 1], "x_r": np.asarray(x_r, float)[:m]}
     columns.update(
         x_c=data[:, 2], x_f=data[:, 3], k_e=np.asarray(k_e[:m]), F=data[:, 4], F_meas=data[:, 5]
