@@ -22,6 +22,7 @@ it, and a loop takes it from here.
 from __future__ import annotations
 
 import math
+from functools import partial
 from typing import Any
 
 from .._numeric import NonFiniteInputError
@@ -118,20 +119,21 @@ class ControlStage:
         Floats, or arrays of independent loops. A reference that is not
         finite (the loop's own, not a measurement) raises :class:`NonFiniteInputError`.
         """
-        kind = self._kind
+        kind, step = self._kind, self._step
+        if self.supervisor is not None:
+            step = partial(step, counter=counter)
         if kind == 0:
-            args: tuple[Any, ...] = (F_r, F)
+            x_f = step(F_r, F)
         elif kind == 1:
-            args = (F_r, F, v)
+            x_f = step(F_r, F, v)
         elif kind == 2:
-            args = (F,)
+            x_f = step(F)
         elif kind == 3:
-            args = (F, _difference(x_r, x_e))
+            x_f = step(F, _difference(x_r, x_e))
         else:
             if x is None:
                 raise ValueError(f"{type(self.law).__name__} needs the measured position x")
-            args = (F_r, F, _difference(x, x_e), v)
-        x_f = self._step(*args) if self.supervisor is None else self._step(*args, counter=counter)
+            x_f = step(F_r, F, _difference(x, x_e), v)
         self.x_f = x_f
         x_c = x_r + x_f if self._admittance else x_r - x_f
         if isinstance(x_c, float) and x_c - x_c != 0.0:  # the reference itself is not finite
