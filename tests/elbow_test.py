@@ -173,3 +173,40 @@ def test_only_the_franka_plans_its_elbow(tmp_path, kind):
     result = CliRunner().invoke(cli, swivelled)
     assert result.exit_code == 2 and "robot.null_space: only the Franka's elbow" in result.output
     assert with_values(load("franka-impact"), {"robot.null_space": "min-impact"}).robot
+
+
+@pytest.mark.parametrize(
+    ("raised", "said"),
+    [
+        (KeyboardInterrupt, "interrupted before the task began: the arm holds where it was"),
+        ("error", "error: the robot failed before the task began: moving the elbow: lost"),
+    ],
+)
+def test_a_start_interrupted_or_failed_before_the_task_is_one_line(
+    monkeypatch, tmp_path, raised, said
+):
+    """Ctrl-C or a robot's failure while the elbow swivels (before the task's first
+    sample): one line, exit 1, no traceback, nothing recorded."""
+    import compliant.cli as command
+    from compliant.robot.loop import RobotError
+
+    class Stopped:
+        period, meta = 0.001, {}
+
+        def start(self):
+            raise (
+                KeyboardInterrupt
+                if raised is KeyboardInterrupt
+                else RobotError("moving the elbow: lost")
+            )
+
+        def stop(self):
+            raise AssertionError("never started, never stopped")
+
+    monkeypatch.setattr(command, "_robot", lambda *args: Stopped())
+    out = tmp_path / "r"
+    args = ["robot", "franka-impact", "--robot", "franka", "--host", "127.0.0.1", "--out", str(out)]
+    result = CliRunner().invoke(cli, args)
+    assert result.exit_code == 1 and said in result.output
+    assert result.exception is None or isinstance(result.exception, SystemExit)
+    assert not (out / "summary.json").exists()

@@ -534,6 +534,9 @@ def _on_robot(
     except RobotError as exc:  # before the task's first sample: nothing to keep
         click.echo(f"error: the robot failed before the task began: {exc}", err=True)
         sys.exit(1)
+    except KeyboardInterrupt:  # before the task's first sample (the elbow's swivel)
+        click.echo("interrupted before the task began: the arm holds where it was")
+        sys.exit(1)
     if stream is not None:
         stream.close(result.meta["faults"])
     write_atomic(folder / "timeseries.csv", result.to_csv)

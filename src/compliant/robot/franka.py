@@ -11,8 +11,8 @@ Before the Cartesian motion starts, the robot's joints are checked against the t
 ``robot.start_joints``, and with ``robot.null_space = "min-impact"`` the elbow swivels to
 the least effective mass along the normal by joint position control, the tool held
 (:mod:`compliant.robot.elbow`; ``"force-margin"``: to the widest force margin), if that
-lowers its measure by ``MIN_GAIN`` at least; ``meta``
-says what it found and did.
+lowers its measure by ``MIN_GAIN`` at least; ``meta`` says what it found and did. Ctrl-C
+during the swivel finishes its motion holding the last command.
 
 The two libraries must not share a process (both register libfranka's types).
 """
@@ -178,7 +178,11 @@ class Franka:
             if control is not None:  # the last command, held
                 hold = plf.JointPositions(q.tolist())
                 hold.motion_finished = True
-                control.writeOnce(hold)
+                try:
+                    control.readOnce()
+                    control.writeOnce(hold)
+                except Exception:  # the connection is gone: the robot's reflexes hold it
+                    pass
             raise
         except Exception as exc:
             raise RobotError(f"moving the elbow: {exc}") from None
