@@ -146,6 +146,19 @@ def test_the_swivel_is_timed_within_its_limits(planned):
     accel = np.diff(speed) / DT
     assert np.abs(accel).max() <= ACCEL * 1.05
     assert swivel.duration == pytest.approx(swivel.s[-1] / SPEED + SPEED / ACCEL, rel=0.1)
+    # stopped at full speed halfway (Ctrl-C): to rest along the path within the same limits
+    half = swivel.duration / 2.0
+    was, before = swivel.at(half), swivel.at(half - DT)
+    assert np.linalg.norm(was - before) / DT == pytest.approx(SPEED, rel=1e-3)
+    swivel.brake(half)
+    t = np.arange(0.0, swivel.duration + 0.05, DT)
+    q = np.array([before, *(swivel.at(x) for x in t)])
+    assert np.allclose(q[1], was, atol=1e-12)
+    speed = np.linalg.norm(np.diff(q, axis=0), axis=1) / DT
+    assert speed[0] == pytest.approx(SPEED, rel=0.01) and speed[-3:].max() < 1e-9
+    assert np.abs(np.diff(speed) / DT).max() <= ACCEL * 1.05
+    assert swivel.duration < SPEED / ACCEL + 0.5  # a stop, not the rest of the way
+    assert np.linalg.norm(q[-1] - path[-1]) > 0.1
 
 
 @pytest.mark.parametrize(
@@ -168,6 +181,7 @@ def test_only_the_franka_plans_its_elbow(tmp_path, kind):
     result = CliRunner().invoke(cli, args)
     assert result.exit_code == 2
     assert "robot.start_joints: only the Franka's elbow" in result.output
+    assert ("the UR has six joints" in result.output) == (kind == "ur")
     assert not (tmp_path / "r").exists()
     swivelled = [*args, "--set", "robot.start_joints=[]", "--set", 'robot.null_space="min-impact"']
     result = CliRunner().invoke(cli, swivelled)

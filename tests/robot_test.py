@@ -419,4 +419,4 @@ def test_the_elbow_is_planned_not_moved_in_a_dry_run_and_a_robot_elsewhere_is_re
     assert not (tmp_path / "off" / "summary.json").exists()
     short = robot(tmp_path / "short", "--set", "robot.armature=[0.1]", scenario="franka-impact")
     assert short.returncode == 2
-    assert "robot.armature: a Franka has 7 joints, got 1 values" in short.stderr
+    assert "robot.armature: a Franka has 7 joints, and 1 are given" in short.stderr

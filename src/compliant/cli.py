@@ -609,9 +609,13 @@ def _robot(kind: str, host: str, realtime: str, dry_run: bool, scenario: Any) ->
     task = scenario.robot
     if kind != "franka" and (task.null_space != "posture" or task.start_joints):
         field = "null_space" if task.null_space != "posture" else "start_joints"
+        why = (
+            "the UR has six joints and no null space"
+            if kind == "ur"
+            else "the arm model's is [arm] null_space, in an arm scenario"
+        )
         raise ValueError(
-            f"robot.{field}: only the Franka's elbow is planned and checked here (the UR "
-            f"has six joints and no null space; the arm model's is [arm] null_space)"
+            f"robot.{field}: only the Franka's elbow is planned and checked here ({why})"
         )
     try:
         if kind == "arm":

@@ -31,7 +31,8 @@ more than the swivel's angle).
 
 **The motion** (:class:`Swivel`): along the planned path at a jerk-limited pace (ruckig,
 rest to rest, within ``SPEED``, ``ACCEL`` and ``JERK`` of arc length: every joint within
-them too, since no joint moves more than the path's length).
+them too, since no joint moves more than the path's length); stopped early (Ctrl-C), it
+brakes to rest along the path within the same limits.
 """
 
 from __future__ import annotations
@@ -179,23 +180,41 @@ def plan(
 
 class Swivel:
     """A planned swivel (:func:`plan`'s joint angles) in time: :meth:`at` gives the joint
-    angles at ``t`` s from its start, on a jerk-limited profile of its arc length."""
+    angles at ``t`` s from its start, on a jerk-limited profile of its arc length;
+    :meth:`brake` turns it into a stop along the path from where it is."""
 
     def __init__(self, path: np.ndarray) -> None:
-        from ruckig import InputParameter, Result, Ruckig, Trajectory
-
         self.path = path
         self.s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(path, axis=0), axis=1))])
+        self._profile(0.0, 0.0, 0.0, float(self.s[-1]))
+
+    def _profile(self, s: float, v: float, a: float, to: float | None) -> None:
+        """The profile from ``s``, ``v``, ``a`` to rest at ``to`` (None: wherever a stop at
+        the limits ends)."""
+        from ruckig import ControlInterface, InputParameter, Result, Ruckig, Trajectory
+
         i = InputParameter(1)
-        i.current_position, i.current_velocity, i.current_acceleration = [0.0], [0.0], [0.0]
-        i.target_position, i.target_velocity, i.target_acceleration = [self.s[-1]], [0.0], [0.0]
+        i.current_position, i.current_velocity, i.current_acceleration = [s], [v], [a]
+        if to is None:
+            i.control_interface = ControlInterface.Velocity
+        else:
+            i.target_position = [to]
+        i.target_velocity, i.target_acceleration = [0.0], [0.0]
         i.max_velocity, i.max_acceleration, i.max_jerk = [SPEED], [ACCEL], [JERK]
-        self._profile = Trajectory(1)
-        if Ruckig(1).calculate(i, self._profile) not in (Result.Working, Result.Finished):
-            raise RuntimeError("the elbow's profile failed")  # a rest-to-rest move: never
-        self.duration = float(self._profile.duration)
+        self._trajectory = Trajectory(1)
+        if Ruckig(1).calculate(i, self._trajectory) not in (Result.Working, Result.Finished):
+            raise RuntimeError("the elbow's profile failed")  # within its limits: never
+        self.duration = float(self._trajectory.duration)
 
     def at(self, t: float) -> np.ndarray:
         """The joint angles (rad) ``t`` s into the swivel (its end from ``duration`` on)."""
-        s = self.s[-1] if t >= self.duration else self._profile.at_time(max(t, 0.0))[0][0]
+        s = self._trajectory.at_time(min(max(t, 0.0), self.duration))[0][0]
+        s = min(max(s, 0.0), float(self.s[-1]))
         return np.array([np.interp(s, self.s, column) for column in self.path.T])
+
+    def brake(self, t: float) -> None:
+        """Brake to rest along the path from ``t`` s into the swivel, within its limits
+        (a stop past the path's end holds its end): :meth:`at` and ``duration`` then count
+        from ``t``."""
+        s, v, a = (float(x[0]) for x in self._trajectory.at_time(min(max(t, 0.0), self.duration)))
+        self._profile(s, v, a, None)

@@ -12,7 +12,7 @@ Before the Cartesian motion starts, the robot's joints are checked against the t
 the least effective mass along the normal by joint position control, the tool held
 (:mod:`compliant.robot.elbow`; ``"force-margin"``: to the widest force margin), if that
 lowers its measure by ``MIN_GAIN`` at least; ``meta`` says what it found and did. Ctrl-C
-during the swivel finishes its motion holding the last command.
+during the swivel brakes it to rest along its path, then finishes its motion.
 
 The two libraries must not share a process (both register libfranka's types).
 """
@@ -87,7 +87,7 @@ class Franka:
             given = () if task is None else getattr(task, name)
             if given and len(given) != JOINTS:
                 raise ValueError(
-                    f"robot.{name}: a Franka has {JOINTS} joints, got {len(given)} values"
+                    f"robot.{name}: a Franka has {JOINTS} joints, and {len(given)} are given"
                 )
         self._plf = plf
         self.host, self.dry_run = host, dry_run
@@ -160,36 +160,51 @@ class Franka:
         }
         if not self.meta["swivel_moved"]:
             return
-        plf = self._plf
-        control, q, before = None, q0, self._sample(state).pose
+        before = self._sample(state).pose
         try:
-            control = self._robot.start_joint_position_control(plf.ControllerMode.JointImpedance)
-            now, period = control.readOnce()
-            t = period.to_sec()
-            while t < swivel.duration:
-                q = swivel.at(t)
-                control.writeOnce(plf.JointPositions(q.tolist()))
-                now, period = control.readOnce()
-                t += period.to_sec()
-            hold = plf.JointPositions(swivel.at(swivel.duration).tolist())
-            hold.motion_finished = True
-            control.writeOnce(hold)
-        except KeyboardInterrupt:
-            if control is not None:  # the last command, held
-                hold = plf.JointPositions(q.tolist())
-                hold.motion_finished = True
-                try:
-                    control.readOnce()
-                    control.writeOnce(hold)
-                except Exception:  # the connection is gone: the robot's reflexes hold it
-                    pass
-            raise
+            now = self._move(swivel)  # (Ctrl-C, a BaseException, passes: it has braked)
         except Exception as exc:
             raise RobotError(f"moving the elbow: {exc}") from None
         after = self._sample(now).pose
         turn = np.clip((np.trace(before[:3, :3].T @ after[:3, :3]) - 1.0) / 2.0, -1.0, 1.0)
         self.meta["swivel_tool_moved_m"] = float(np.linalg.norm(after[:3, 3] - before[:3, 3]))
         self.meta["swivel_tool_turned_rad"] = float(np.arccos(turn))
+
+    def _move(self, swivel: Swivel) -> Any:
+        """Command ``swivel`` by joint position control to its end and finish the motion
+        there; the last state. Ctrl-C brakes it to rest along its path within its limits
+        (a second one leaves the stop to the robot's reflexes), then raises."""
+        plf = self._plf
+        control = self._robot.start_joint_position_control(plf.ControllerMode.JointImpedance)
+        state, period = control.readOnce()
+        t, written, braking = period.to_sec(), False, False
+        while True:
+            try:
+                while True:
+                    done = t >= swivel.duration
+                    command = plf.JointPositions(swivel.at(t).tolist())
+                    command.motion_finished = done
+                    control.writeOnce(command)
+                    written = True
+                    if done:
+                        break
+                    state, period = control.readOnce()
+                    written = False
+                    t += period.to_sec()
+                break
+            except KeyboardInterrupt:
+                if braking:
+                    raise
+                braking = True
+                swivel.brake(t)
+                t = 0.0
+                if written:  # libfranka alternates: a read before the next write
+                    state, period = control.readOnce()
+                    written = False
+                    t = period.to_sec()
+        if braking:
+            raise KeyboardInterrupt
+        return state
 
     def read(self) -> Sample:
         try:

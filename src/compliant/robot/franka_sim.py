@@ -246,7 +246,7 @@ def serve(
     surface = Surface(scenario)
     joints = scenario.robot.start_joints
     if joints and len(joints) != 7:
-        raise ValueError(f"robot.start_joints: a Franka has 7 joints, got {len(joints)} angles")
+        raise ValueError(f"robot.start_joints: a Franka has 7 joints, and {len(joints)} are given")
     for i, (q, low, high) in enumerate(zip(joints, LOWER, UPPER, strict=False)):
         if not low <= q <= high:
             raise ValueError(
