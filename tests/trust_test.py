@@ -83,7 +83,7 @@ def _args(entry, values):
     return dict(zip(("F_r", "F", "v", "x_r"), values, strict=True))
 
 
-@settings(max_examples=2000, deadline=None)
+@settings(max_examples=1000, deadline=None)  # 40 s at 2000; each up to 30 hostile samples
 @given(
     st.sampled_from(ENTRIES),
     st.lists(st.tuples(HOSTILE, HOSTILE, HOSTILE, HOSTILE), min_size=1, max_size=30),
