@@ -45,7 +45,20 @@ import numpy as np
 
 from ..arm.redundancy import force_margin, room
 
-__all__ = ["LOWER", "UPPER", "Swivel", "effective_mass", "franka_model", "measure", "plan"]
+__all__ = [
+    "JOINTS",
+    "LOWER",
+    "UPPER",
+    "Swivel",
+    "effective_mass",
+    "franka_model",
+    "measure",
+    "plan",
+    "require_joints",
+]
+
+#: A Franka's joints.
+JOINTS = 7
 
 #: Joint limits (rad) inside both the FR3's and the Panda's (libfranka's documentation).
 LOWER = np.array([-2.7437, -1.7628, -2.8973, -3.0421, -2.8065, 0.5445, -2.8973])
@@ -67,6 +80,17 @@ SPEED, ACCEL, JERK = 0.4, 1.0, 5.0
 
 Model = Callable[[np.ndarray], np.ndarray]
 Cost = Callable[[np.ndarray], float]
+
+
+def require_joints(task: Any) -> None:
+    """Refuse a robot scenario (``RobotParams``) whose ``start_joints`` or ``armature``
+    name other than a Franka's :data:`JOINTS` joints (empty: none given)."""
+    for name in ("start_joints", "armature"):
+        given = getattr(task, name)
+        if given and len(given) != JOINTS:
+            raise ValueError(
+                f"robot.{name}: a Franka has {JOINTS} joints, and {len(given)} are given"
+            )
 
 
 def effective_mass(M: np.ndarray, J: np.ndarray, normal: np.ndarray) -> float:

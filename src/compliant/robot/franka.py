@@ -26,7 +26,7 @@ from typing import Any
 
 import numpy as np
 
-from .elbow import Swivel, effective_mass, franka_model, measure, plan
+from .elbow import JOINTS, Swivel, effective_mass, franka_model, measure, plan, require_joints
 from .loop import RobotError, Sample
 from .params import RobotParams
 from .reach import require_answer
@@ -34,7 +34,6 @@ from .reach import require_answer
 __all__ = ["FRANKA_PORT", "Franka", "hello"]
 
 FRANKA_PORT = 1337  # libfranka's command port
-JOINTS = 7
 START_TOLERANCE = 0.05  # rad: how far from robot.start_joints a joint may stand
 MIN_GAIN = 0.05  # the least relative fall of its measure a swivel is moved for
 
@@ -83,12 +82,8 @@ class Franka:
     ) -> None:
         import pylibfranka as plf
 
-        for name in ("start_joints", "armature"):
-            given = () if task is None else getattr(task, name)
-            if given and len(given) != JOINTS:
-                raise ValueError(
-                    f"robot.{name}: a Franka has {JOINTS} joints, and {len(given)} are given"
-                )
+        if task is not None:
+            require_joints(task)
         self._plf = plf
         self.host, self.dry_run = host, dry_run
         self.task, self.force = task, force

@@ -55,7 +55,7 @@ from scipy.spatial.transform import Rotation
 from .._numeric import cross3
 from ..models.environment import strips_at
 from ..models.face import Face
-from .elbow import LOWER, UPPER
+from .elbow import LOWER, UPPER, require_joints
 from .params import require_face
 from .realtime import paced
 
@@ -244,9 +244,8 @@ def serve(
     require_face(scenario)
     _loopback_udp()
     surface = Surface(scenario)
+    require_joints(scenario.robot)
     joints = scenario.robot.start_joints
-    if joints and len(joints) != 7:
-        raise ValueError(f"robot.start_joints: a Franka has 7 joints, and {len(joints)} are given")
     for i, (q, low, high) in enumerate(zip(joints, LOWER, UPPER, strict=False)):
         if not low <= q <= high:
             raise ValueError(
